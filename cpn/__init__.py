@@ -1,0 +1,78 @@
+"""cpn: hierarchical timed Coloured Petri Nets in Python.
+
+Build a model from :class:`Module` s (places, transitions, arcs with Python
+inscriptions, substitution transitions, fusion sets), compile it into a
+:class:`Net`, then simulate it (:mod:`cpn.simulator`) or explore its state
+space (:mod:`analysis`).
+
+>>> import cpn
+>>> PH = cpn.colours.index("PH", 1, 2)
+>>> top = cpn.Module("Top")
+>>> a = top.place("A", PH, init=PH.all())
+>>> b = top.place("B", PH)
+>>> t = top.transition("Move")
+>>> p = cpn.var("p", PH)
+>>> _ = top.arc(a, t, p); _ = top.arc(t, b, p)
+>>> net = cpn.Net(top)
+>>> len(net.successors(net.initial_state))
+2
+"""
+
+from . import colours
+from .colours import BOOL, INT, REAL, STRING, UNIT, ColourSet
+from .errors import (
+    ColourError,
+    CPNError,
+    HierarchyError,
+    InscriptionError,
+    ModelError,
+    MultiSetError,
+    NotEnabledError,
+    UnknownElementError,
+)
+from .inscriptions import P_HIGH, P_LOW, P_NORMAL, Const, Var, var
+from .module import Arc, Module, Place, Substitution, Transition
+from .multiset import MultiSet, TimedMultiSet, empty, ms
+from .net import Net
+from .state import BindingElement, PlaceInstance, State, TransitionInstance
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "colours",
+    "ColourSet",
+    "UNIT",
+    "BOOL",
+    "INT",
+    "REAL",
+    "STRING",
+    "CPNError",
+    "ColourError",
+    "MultiSetError",
+    "ModelError",
+    "InscriptionError",
+    "HierarchyError",
+    "NotEnabledError",
+    "UnknownElementError",
+    "Var",
+    "Const",
+    "var",
+    "P_HIGH",
+    "P_NORMAL",
+    "P_LOW",
+    "Module",
+    "Place",
+    "Transition",
+    "Arc",
+    "Substitution",
+    "MultiSet",
+    "TimedMultiSet",
+    "ms",
+    "empty",
+    "Net",
+    "State",
+    "BindingElement",
+    "PlaceInstance",
+    "TransitionInstance",
+    "__version__",
+]

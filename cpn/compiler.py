@@ -1,0 +1,632 @@
+"""Compiling transition instances into fast Python functions.
+
+Each transition instance gets two generated functions:
+
+* ``enum(M)`` yields the bindings (tuples of values in the order of
+  :attr:`CompiledTransition.variables`) enabled in marking tuple ``M`` --
+  for a timed net it yields ``(binding, ready_time)``;
+* ``apply(M, binding, now)`` returns the marking tuple after the occurrence.
+
+The **binding plan** is chosen once here: input-arc patterns with unbound
+variables become nested loops over the distinct tokens of their place
+(*matchers*), in arc order; each guard conjunct and each per-place demand
+check is placed right after the step that binds its last variable; variables
+bound nowhere are enumerated over their (small, finite) colour set.  Because
+every matcher iterates over *distinct* tokens and each token is determined by
+the binding, every binding is produced exactly once.
+
+The generated source of a transition is kept in
+:attr:`CompiledTransition.source` for the curious.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from typing import Any
+
+from .colours import ENUMERATION_LIMIT, ColourSet
+from .errors import CPNError, ColourError, InscriptionError
+from .flatten import FlatNet, FlatPlace, FlatTransition, same_colour_set
+from .inscriptions import Const, Pattern, Tuple, Var, parameters, term_list
+from .multiset import MultiSet, TimedMultiSet
+
+__all__ = ["CompiledTransition", "compile_transition"]
+
+
+@dataclass(eq=False)
+class CompiledTransition:
+    index: int
+    name: str
+    priority: int
+    variables: tuple[str, ...]
+    enum: Callable
+    apply: Callable
+    reads: frozenset[int]
+    writes: frozenset[int]
+    inputs: frozenset[int]
+    outputs: frozenset[int]
+    source: str = field(repr=False, default="")
+
+
+def _num(x: Any) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+
+class _Gen:
+    """Source-code builder with a namespace of constants."""
+
+    def __init__(self) -> None:
+        self.lines: list[str] = []
+        self.ns: dict[str, Any] = {}
+        self._n = itertools.count()
+
+    def const(self, value: Any, prefix: str = "_k") -> str:
+        name = f"{prefix}{next(self._n)}"
+        self.ns[name] = value
+        return name
+
+    def tmp(self, prefix: str = "_t") -> str:
+        return f"{prefix}{next(self._n)}"
+
+    def emit(self, depth: int, line: str) -> None:
+        self.lines.append("    " * depth + line)
+
+
+# ----------------------------------------------------------------------
+# runtime helpers used by generated code
+
+
+def _acc(dem: dict, r: Any, k: int) -> None:
+    if isinstance(r, MultiSet):
+        for v, n in r.items():
+            dem[v] = dem.get(v, 0) + n * k
+    else:
+        dem[r] = dem.get(r, 0) + k
+
+
+def _covers(d: dict, dem: dict) -> bool:
+    for v, n in dem.items():
+        if n and d.get(v, 0) < n:
+            return False
+    return True
+
+
+def _ready(d: dict, dem: dict) -> Any:
+    """Ready time of demand *dem* on a timed place dict, or None when not covered."""
+    rt = 0
+    for v, n in dem.items():
+        if not n:
+            continue
+        ts = d.get(v)
+        if ts is None or len(ts) < n:
+            return None
+        t = ts[n - 1]
+        if t > rt:
+            rt = t
+    return rt
+
+
+def _sub_untimed(d: dict, v: Any, k: int) -> None:
+    c = d[v] - k
+    if c:
+        d[v] = c
+    else:
+        del d[v]
+
+
+def _sub_timed(d: dict, v: Any, k: int) -> None:
+    rest = d[v][k:]
+    if rest:
+        d[v] = rest
+    else:
+        del d[v]
+
+
+def _sub_expr(d: dict, r: Any, k: int, timed: bool) -> None:
+    dem: dict = {}
+    _acc(dem, r, k)
+    for v, n in dem.items():
+        if n:
+            (_sub_timed if timed else _sub_untimed)(d, v, n)
+
+
+def _add_untimed(d: dict, v: Any, k: int) -> None:
+    d[v] = d.get(v, 0) + k
+
+
+def _put(d: dict, v: Any, t: Any, k: int) -> None:
+    ts = d.get(v)
+    if ts is None:
+        d[v] = (t,) * k
+    elif ts[-1] <= t:
+        d[v] = ts + (t,) * k
+    else:
+        d[v] = tuple(sorted(ts + (t,) * k))
+
+
+def _code_out(result: Any, names: tuple[str, ...], where: str) -> tuple:
+    if isinstance(result, dict):
+        missing = [n for n in names if n not in result]
+        if missing:
+            raise InscriptionError(f"{where}: the code segment returned {result!r}, missing outputs {missing}")
+        return tuple(result[n] for n in names)
+    if len(names) == 1:
+        return (result,)
+    if isinstance(result, tuple) and len(result) == len(names):
+        return result
+    raise InscriptionError(
+        f"{where}: the code segment must return a dict or a tuple of {len(names)} values "
+        f"for outputs {list(names)}, got {result!r}"
+    )
+
+
+# ----------------------------------------------------------------------
+
+
+def _vars_of(term: Any) -> tuple[str, ...]:
+    if isinstance(term, Pattern):
+        return term.variables()
+    return parameters(term)
+
+
+def compile_transition(
+    flat: FlatNet,
+    ft: FlatTransition,
+    globals_: dict[str, Var],
+    check_colours: bool = True,
+) -> CompiledTransition:
+    """Generate the enum/apply functions of one transition instance."""
+    tr = ft.decl
+    where = f"transition {ft.name}"
+    places = flat.places
+    timed_net = any(p.colour_set.timed for p in places)
+
+    # variable scope: the transition's declarations, its module's, the net's
+    scope: dict[str, Var] = dict(globals_)
+    scope.update(ft.module._declared)
+    for v in tr.variables:
+        scope[v.name] = v
+
+    ins: dict[int, list[tuple[int, Any]]] = {}
+    outs: dict[int, list[tuple[int, Any, Any]]] = {}
+    in_arcs: dict[int, list[Any]] = {}
+    out_arcs: dict[int, list[Any]] = {}
+    inhibitors: list[tuple[int, int]] = []
+    resets: set[int] = set()
+    for arc in ft.arcs:
+        if arc.kind == "in":
+            for k, term in term_list(arc.inscription):
+                if k:
+                    ins.setdefault(arc.place, []).append((k, term))
+            in_arcs.setdefault(arc.place, []).append(arc.inscription)
+        elif arc.kind == "out":
+            for k, term in term_list(arc.inscription):
+                if k:
+                    outs.setdefault(arc.place, []).append((k, term, arc.delay))
+            out_arcs.setdefault(arc.place, []).append((arc.inscription, arc.delay))
+        elif arc.kind == "inhibitor":
+            inhibitors.append((arc.place, arc.weight))
+        elif arc.kind == "reset":
+            resets.add(arc.place)
+
+    code_outputs = tuple(tr.outputs)
+    code_inputs = parameters(tr.code) if tr.code is not None else ()
+    for o in code_outputs:
+        if not o.isidentifier():
+            raise InscriptionError(f"{where}: code segment output {o!r} is not an identifier")
+
+    # -- plan: matchers ---------------------------------------------------
+    bound: list[str] = []
+    bound_cs: dict[str, ColourSet | None] = {}
+    matchers: list[tuple[int, int, Any]] = []  # (place, count, pattern)
+    for pidx, terms in ins.items():
+        for k, term in terms:
+            if isinstance(term, (Var, Tuple)):
+                new = [v for v in term.variables() if v not in bound]
+                if new:
+                    matchers.append((pidx, k, term))
+                    for v in new:
+                        bound.append(v)
+                        bound_cs[v] = places[pidx].colour_set
+    for v in code_outputs:
+        if v in bound:
+            raise InscriptionError(
+                f"{where}: variable {v!r} is an output of the code segment but is also bound by an input arc"
+            )
+
+    # variables needed elsewhere
+    needed: list[tuple[str, str]] = []  # (var, used in)
+    for g in tr.guard:
+        needed += [(v, "the guard") for v in parameters(g)]
+    for pidx, terms in ins.items():
+        for _, term in terms:
+            if not isinstance(term, Pattern):
+                needed += [(v, f"the input arc from {places[pidx].name}") for v in parameters(term)]
+    needed += [(v, "the code segment") for v in code_inputs]
+    for v, used in needed:
+        if v in code_outputs:
+            raise InscriptionError(
+                f"{where}: variable {v!r} is an output of the code segment and cannot be used in {used}"
+            )
+    for pidx, terms in outs.items():
+        for _, term, d in terms:
+            needed += [(v, f"the output arc to {places[pidx].name}") for v in _vars_of(term)]
+            if callable(d):
+                needed += [(v, f"the delay of the arc to {places[pidx].name}") for v in parameters(d)]
+    if callable(tr.delay):
+        needed += [(v, "the transition delay") for v in parameters(tr.delay)]
+
+    free: list[str] = []
+    for v, used in needed:
+        if v in bound or v in code_outputs or v in free:
+            continue
+        decl = scope.get(v)
+        if decl is None or decl.colour_set is None:
+            raise InscriptionError(
+                f"{where}: variable {v!r} (used in {used}) is bound by no input arc and is not declared; "
+                f"bind it on an input arc, make it a code-segment output, or declare it with "
+                f"cpn.var({v!r}, COLOURSET) on a small finite colour set to enumerate it"
+            )
+        cs = decl.colour_set
+        if not cs.is_finite or cs.size > ENUMERATION_LIMIT:
+            raise InscriptionError(
+                f"{where}: variable {v!r} (used in {used}) is bound by no input arc and its colour set "
+                f"{cs.describe()} is {'infinite' if not cs.is_finite else f'too large ({cs.size} values)'}; "
+                f"free variables must range over a small finite colour set (at most {ENUMERATION_LIMIT} values)"
+            )
+        free.append(v)
+        bound_cs[v] = cs
+    variables = tuple(bound + free)
+
+    g = _Gen()
+    for name, fn in (("_MS", MultiSet._make), ("_TMS", TimedMultiSet._make), ("_acc", _acc),
+                     ("_covers", _covers), ("_ready", _ready), ("_sub_u", _sub_untimed),
+                     ("_sub_t", _sub_timed), ("_sub_e", _sub_expr), ("_add_u", _add_untimed),
+                     ("_put", _put), ("_code_out", _code_out), ("_IE", InscriptionError),
+                     ("_CPNError", CPNError), ("_MSType", MultiSet), ("_TMSType", TimedMultiSet)):
+        g.ns[name] = fn
+
+    def vname(v: str) -> str:
+        return f"v_{v}"
+
+    def value_code(pat: Any) -> str:
+        if isinstance(pat, Var):
+            return vname(pat.name)
+        if isinstance(pat, Const):
+            return g.const(pat.value)
+        if isinstance(pat, Tuple):
+            return "(" + "".join(value_code(i) + ", " for i in pat.items) + ")"
+        raise AssertionError(pat)  # pragma: no cover
+
+    def call_code(fn: Callable) -> str:
+        return f"{g.const(fn, '_f')}({', '.join(vname(p) for p in parameters(fn))})"
+
+    def match_code(pat: Any, expr: str, bnd: set[str], depth: int, fail: str, src_cs: ColourSet) -> None:
+        if isinstance(pat, Var):
+            if pat.name in bnd:
+                g.emit(depth, f"if {expr} != {vname(pat.name)}: {fail}")
+            else:
+                g.emit(depth, f"{vname(pat.name)} = {expr}")
+                bnd.add(pat.name)
+                vcs = pat.colour_set
+                if vcs is not None and not same_colour_set(vcs, src_cs):
+                    g.emit(depth, f"if {vname(pat.name)} not in {g.const(vcs, '_cs')}: {fail}")
+                    bound_cs[pat.name] = vcs
+        elif isinstance(pat, Const):
+            g.emit(depth, f"if {expr} != {g.const(pat.value)}: {fail}")
+        elif isinstance(pat, Tuple):
+            t = g.tmp()
+            g.emit(depth, f"{t} = {expr}")
+            g.emit(depth, f"if not isinstance({t}, tuple) or len({t}) != {len(pat.items)}: {fail}")
+            for i, item in enumerate(pat.items):
+                match_code(item, f"{t}[{i}]", bnd, depth, fail, _component_cs(src_cs, i))
+        else:  # pragma: no cover
+            raise AssertionError(pat)
+
+    # ------------------------------------------------------------------
+    # enum
+    g.emit(0, "def enum(M):")
+    depth = 1
+    g.emit(depth, "try:")
+    depth = 2
+    input_places = sorted(ins)
+    for pidx in input_places:
+        g.emit(depth, f"_d{pidx} = M[{pidx}]._d")
+    for pidx, w in inhibitors:
+        if w == 1:
+            g.emit(depth, f"if M[{pidx}]._d: return")
+        else:
+            g.emit(depth, f"if M[{pidx}].size >= {w}: return")
+    for pidx in input_places:
+        if any(isinstance(t, Pattern) for _, t in ins[pidx]):
+            g.emit(depth, f"if not _d{pidx}: return")
+    if timed_net:
+        g.emit(depth, "_rt = 0")
+
+    bnd: set[str] = set()
+    guards_left = list(tr.guard)
+    checks_left = list(input_places)
+    fail = "return"
+    single_matched: set[int] = set()
+
+    def place_vars(pidx: int) -> set[str]:
+        out: set[str] = set()
+        for _, term in ins[pidx]:
+            out.update(_vars_of(term))
+        return out
+
+    def emit_ready(depth: int, fail: str) -> None:
+        for gd in list(guards_left):
+            if set(parameters(gd)) <= bnd:
+                g.emit(depth, f"if not {call_code(gd)}: {fail}")
+                guards_left.remove(gd)
+        for pidx in list(checks_left):
+            if place_vars(pidx) <= bnd:
+                checks_left.remove(pidx)
+                if pidx in single_matched:
+                    continue
+                emit_check(pidx, depth, fail)
+
+    def emit_check(pidx: int, depth: int, fail: str) -> None:
+        terms = ins[pidx]
+        timed = places[pidx].colour_set.timed
+        d = f"_d{pidx}"
+        if not timed and len(terms) == 1 and isinstance(terms[0][1], Pattern):
+            k, term = terms[0]
+            val = value_code(term)
+            if k == 1:
+                g.emit(depth, f"if {val} not in {d}: {fail}")
+            else:
+                g.emit(depth, f"if {d}.get({val}, 0) < {k}: {fail}")
+            return
+        if timed and len(terms) == 1 and isinstance(terms[0][1], Pattern):
+            k, term = terms[0]
+            t = g.tmp()
+            g.emit(depth, f"{t} = {d}.get({value_code(term)})")
+            g.emit(depth, f"if {t} is None or len({t}) < {k}: {fail}")
+            g.emit(depth, f"if {t}[{k - 1}] > _rt: _rt = {t}[{k - 1}]")
+            return
+        m = g.tmp("_m")
+        g.emit(depth, f"{m} = {{}}")
+        for k, term in terms:
+            if isinstance(term, Pattern):
+                val = value_code(term)
+                g.emit(depth, f"{m}[{val}] = {m}.get({val}, 0) + {k}")
+            else:
+                g.emit(depth, f"_acc({m}, {call_code(term)}, {k})")
+        if timed:
+            r = g.tmp("_r")
+            g.emit(depth, f"{r} = _ready({d}, {m})")
+            g.emit(depth, f"if {r} is None: {fail}")
+            g.emit(depth, f"if {r} > _rt: _rt = {r}")
+        else:
+            g.emit(depth, f"if not _covers({d}, {m}): {fail}")
+
+    emit_ready(depth, fail)
+    loop_no = itertools.count()
+
+    def open_loop(header: str, depth: int) -> int:
+        if timed_net:
+            saved = f"_rtl{next(loop_no)}"
+            g.emit(depth, f"{saved} = _rt")
+            g.emit(depth, header)
+            g.emit(depth + 1, f"_rt = {saved}")
+        else:
+            g.emit(depth, header)
+        return depth + 1
+
+    for pidx, k, pat in matchers:
+        tok = g.tmp("_tok")
+        timed = places[pidx].colour_set.timed
+        alone = len(ins[pidx]) == 1
+        depth = open_loop(f"for {tok} in _d{pidx}:", depth)
+        fail = "continue"
+        if alone and not timed and k > 1:
+            g.emit(depth, f"if _d{pidx}[{tok}] < {k}: continue")
+        if alone and timed:
+            ts = g.tmp()
+            g.emit(depth, f"{ts} = _d{pidx}[{tok}]")
+            if k > 1:
+                g.emit(depth, f"if len({ts}) < {k}: continue")
+        match_code(pat, tok, bnd, depth, fail, places[pidx].colour_set)
+        if alone:
+            single_matched.add(pidx)
+            if timed:
+                g.emit(depth, f"if {ts}[{k - 1}] > _rt: _rt = {ts}[{k - 1}]")
+        emit_ready(depth, fail)
+    for v in free:
+        depth = open_loop(f"for {vname(v)} in {g.const(bound_cs[v].all(), '_all')}:", depth)
+        fail = "continue"
+        bnd.add(v)
+        emit_ready(depth, fail)
+    assert not guards_left and not checks_left, (guards_left, checks_left)
+    btuple = "(" + "".join(vname(v) + ", " for v in variables) + ")"
+    if timed_net:
+        g.emit(depth, f"yield {btuple}, _rt")
+    else:
+        g.emit(depth, f"yield {btuple}")
+    g.emit(1, "except _CPNError:")
+    g.emit(2, "raise")
+    g.emit(1, "except Exception as e:")
+    g.emit(2, f"raise _IE({(where + ': an inscription raised ')!r} + type(e).__name__ + ': ' + str(e)) from e")
+    enum_src = "\n".join(g.lines)
+
+
+    # ------------------------------------------------------------------
+    # apply
+    g.lines = []
+    g.emit(0, "def apply(M, b, now):")
+    g.emit(1, "try:")
+    depth = 2
+    if variables:
+        g.emit(depth, ", ".join(vname(v) for v in variables) + ", = b")
+    if tr.code is not None:
+        if code_outputs:
+            g.emit(depth, ", ".join(vname(v) for v in code_outputs)
+                   + f", = _code_out({call_code(tr.code)}, {code_outputs!r}, {where!r})")
+        else:
+            g.emit(depth, call_code(tr.code))
+    if timed_net:
+        if callable(tr.delay):
+            g.emit(depth, f"_tdelay = {call_code(tr.delay)}")
+        else:
+            g.emit(depth, f"_tdelay = {tr.delay!r}")
+    g.emit(depth, "L = list(M)")
+
+    touched = sorted(set(ins) | set(outs) | resets)
+    for pidx in touched:
+        pl = places[pidx]
+        timed = pl.colour_set.timed
+        # pure read (double arcs with the same inscription): nothing changes
+        if (not timed and pidx not in resets and pidx in in_arcs and pidx in out_arcs
+                and _same_arcs(in_arcs[pidx], out_arcs[pidx])):
+            continue
+        d = g.tmp("_d")
+        if pidx in resets:
+            g.emit(depth, f"{d} = {{}}")
+        else:
+            g.emit(depth, f"{d} = dict(M[{pidx}]._d)")
+            for k, term in ins.get(pidx, ()):
+                if isinstance(term, Pattern):
+                    g.emit(depth, f"{'_sub_t' if timed else '_sub_u'}({d}, {value_code(term)}, {k})")
+                else:
+                    g.emit(depth, f"_sub_e({d}, {call_code(term)}, {k}, {timed})")
+        for k, term, adelay in outs.get(pidx, ()):
+            if isinstance(term, Pattern):
+                val = value_code(term)
+                needs_check = check_colours and _needs_check(term, pl, bound_cs, code_outputs)
+                if isinstance(term, Const) and check_colours:
+                    pl.colour_set.check(term.value, f"{where}, output arc to place {pl.name}")
+                if needs_check:
+                    cs = g.const(pl.colour_set, "_cs")
+                    t = g.tmp()
+                    g.emit(depth, f"{t} = {val}")
+                    g.emit(depth, f"if {t} not in {cs}: raise {g.const(_colour_error, '_ce')}({t}, {pl.name!r}, {where!r}, {cs})")
+                    val = t
+                if timed:
+                    g.emit(depth, f"_put({d}, {val}, now + _tdelay + {_delay_code(adelay, call_code)}, {k})")
+                else:
+                    g.emit(depth, f"_add_u({d}, {val}, {k})")
+            else:
+                r = g.tmp("_r")
+                g.emit(depth, f"{r} = {call_code(term)}")
+                helper = g.const(_add_expr, "_ae")
+                cs = g.const(pl.colour_set if check_colours else None, "_cs")
+                if timed:
+                    g.emit(depth, f"{helper}({d}, {r}, {k}, {cs}, {pl.name!r}, {where!r}, now + _tdelay + {_delay_code(adelay, call_code)})")
+                else:
+                    g.emit(depth, f"{helper}({d}, {r}, {k}, {cs}, {pl.name!r}, {where!r}, None)")
+        g.emit(depth, f"L[{pidx}] = {'_TMS' if timed else '_MS'}({d})")
+    g.emit(depth, "return tuple(L)")
+    g.emit(1, "except _CPNError:")
+    g.emit(2, "raise")
+    g.emit(1, "except Exception as e:")
+    g.emit(2, f"raise _IE({(where + ': an inscription raised ')!r} + type(e).__name__ + ': ' + str(e) + ' (binding ' + repr(b) + ')') from e")
+    apply_src = "\n".join(g.lines)
+
+    source = enum_src + "\n\n" + apply_src + "\n"
+    ns = dict(g.ns)
+    exec(compile(source, f"<cpn transition {ft.name}>", "exec"), ns)
+
+    inputs = frozenset(ins) | frozenset(p for p, _ in inhibitors)
+    writes = set(resets)
+    for pidx in touched:
+        pl = places[pidx]
+        if (pl.colour_set.timed or pidx in resets or pidx not in in_arcs or pidx not in out_arcs
+                or not _same_arcs(in_arcs[pidx], out_arcs[pidx])):
+            writes.add(pidx)
+    return CompiledTransition(
+        index=ft.index,
+        name=ft.name,
+        priority=tr.priority,
+        variables=variables,
+        enum=ns["enum"],
+        apply=ns["apply"],
+        reads=frozenset(inputs),
+        writes=frozenset(writes),
+        inputs=frozenset(ins),
+        outputs=frozenset(outs),
+        source=source,
+    )
+
+
+def _same_arcs(a: list, b: list) -> bool:
+    if len(a) != len(b):
+        return False
+    rest = list(b)
+    for x in a:
+        for i, (y, d) in enumerate(rest):
+            if y is x and d is None:
+                del rest[i]
+                break
+        else:
+            return False
+    return True
+
+
+def _delay_code(d: Any, call_code: Callable) -> str:
+    if d is None:
+        return "0"
+    if callable(d):
+        return call_code(d)
+    if _num(d):
+        return repr(d)
+    raise InscriptionError(f"bad delay {d!r}")
+
+
+def _component_cs(cs: ColourSet, i: int) -> ColourSet:
+    comps = getattr(cs, "components", None)
+    if comps is None and hasattr(cs, "fields"):
+        comps = tuple(cs.fields.values())  # type: ignore[attr-defined]
+    if comps is None and hasattr(cs, "base"):
+        return _component_cs(cs.base, i)  # type: ignore[attr-defined]
+    if comps is not None and i < len(comps):
+        return comps[i]
+    return cs
+
+
+def _needs_check(term: Any, pl: FlatPlace, bound_cs: dict, code_outputs: tuple) -> bool:
+    if isinstance(term, Const):
+        return False  # checked once at compile time
+    if isinstance(term, Var):
+        if term.name in code_outputs:
+            return True
+        src = bound_cs.get(term.name)
+        return src is None or not same_colour_set(src, pl.colour_set)
+    return True
+
+
+def _colour_error(value: Any, place: str, where: str, cs: ColourSet) -> ColourError:
+    return ColourError(
+        f"{where} produced token {value!r} on place {place}, which is not in colour set {cs.describe()}"
+    )
+
+
+def _add_expr(d: dict, r: Any, k: int, cs: ColourSet | None, place: str, where: str, t: Any) -> None:
+    if isinstance(r, TimedMultiSet):
+        items = [(v, ts) for v, ts in r.timed_items()]
+        for v, ts in items:
+            if cs is not None and v not in cs:
+                raise _colour_error(v, place, where, cs)
+            if t is None:
+                _add_untimed(d, v, k)
+            else:
+                _put(d, v, t + ts, k)
+        return
+    if isinstance(r, MultiSet):
+        for v, n in r.items():
+            if cs is not None and v not in cs:
+                raise _colour_error(v, place, where, cs)
+            if t is None:
+                _add_untimed(d, v, n * k)
+            else:
+                _put(d, v, t, n * k)
+        return
+    if cs is not None and r not in cs:
+        raise _colour_error(r, place, where, cs)
+    if t is None:
+        _add_untimed(d, r, k)
+    else:
+        _put(d, r, t, k)

@@ -1,0 +1,378 @@
+"""Multisets of tokens, untimed and timed.
+
+Both kinds are immutable and hashable from birth; their hash is that of a
+``frozenset`` of their items, which Python mixes well (no XOR of hashes).
+
+>>> a = ms("x", "y", "y")
+>>> a
+1`"x"++2`"y"
+>>> a.size, a["y"], "z" in a
+(3, 2, False)
+>>> a + ms("x") == MultiSet({"x": 2, "y": 2})
+True
+>>> a - ms("y")
+1`"x"++1`"y"
+>>> 2 * ms("x")
+2`"x"
+>>> ms("x") <= a, a <= ms("x")
+(True, False)
+>>> sorted(a)
+['x', 'y', 'y']
+
+Timed multisets carry a timestamp on each token (``1`x@5``):
+
+>>> t = TimedMultiSet([("p", 5), ("p", 2), ("q", 0)])
+>>> t
+1`"p"@2+++1`"p"@5+++1`"q"@0
+>>> t.count("p"), t.size
+(2, 3)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable, Iterator, Mapping
+from typing import Any
+
+from .colours import _generic_key, show_value
+from .errors import MultiSetError
+
+__all__ = ["MultiSet", "TimedMultiSet", "ms", "empty"]
+
+
+class MultiSet:
+    """An immutable multiset: a map from values to positive multiplicities.
+
+    Build one from an iterable of values, or from a mapping ``value -> count``.
+    Iteration yields each value as many times as it occurs.
+    """
+
+    __slots__ = ("_d", "_h", "_n")
+
+    def __init__(self, tokens: Iterable | Mapping | None = None) -> None:
+        d: dict = {}
+        if tokens is None:
+            pass
+        elif isinstance(tokens, MultiSet):
+            d = dict(tokens._d)
+        elif isinstance(tokens, Mapping):
+            for v, n in tokens.items():
+                if not isinstance(n, int) or isinstance(n, bool) or n < 0:
+                    raise MultiSetError(f"multiplicity of {v!r} must be a non-negative int, got {n!r}")
+                if n:
+                    d[v] = n
+        else:
+            for v in tokens:
+                d[v] = d.get(v, 0) + 1
+        self._d = d
+        self._h: int | None = None
+        self._n: int | None = None
+
+    @classmethod
+    def _make(cls, d: dict) -> "MultiSet":
+        """Wrap a dict of positive counts without copying or checking (engine use)."""
+        m = object.__new__(cls)
+        m._d = d
+        m._h = None
+        m._n = None
+        return m
+
+    # -- queries ----------------------------------------------------------
+    @property
+    def size(self) -> int:
+        """Total number of tokens, counting multiplicities."""
+        if self._n is None:
+            self._n = sum(self._d.values())
+        return self._n
+
+    def __len__(self) -> int:
+        return self.size
+
+    def __bool__(self) -> bool:
+        return bool(self._d)
+
+    def count(self, value: Any) -> int:
+        """The multiplicity of *value* (0 when absent)."""
+        return self._d.get(value, 0)
+
+    __getitem__ = count
+
+    def __contains__(self, value: Any) -> bool:
+        return value in self._d
+
+    def __iter__(self) -> Iterator:
+        for v, n in self._d.items():
+            for _ in range(n):
+                yield v
+
+    def items(self) -> Iterable[tuple[Any, int]]:
+        """``(value, multiplicity)`` pairs."""
+        return self._d.items()
+
+    def distinct(self) -> Iterable:
+        """The values that occur, once each."""
+        return self._d.keys()
+
+    def counts(self) -> dict:
+        """A fresh ``dict`` of value -> multiplicity."""
+        return dict(self._d)
+
+    # -- algebra ----------------------------------------------------------
+    def __add__(self, other: "MultiSet") -> "MultiSet":
+        if not isinstance(other, MultiSet) or isinstance(other, TimedMultiSet):
+            return NotImplemented
+        if not other._d:
+            return self
+        if not self._d:
+            return other
+        d = dict(self._d)
+        for v, n in other._d.items():
+            d[v] = d.get(v, 0) + n
+        return MultiSet._make(d)
+
+    def __sub__(self, other: "MultiSet") -> "MultiSet":
+        if not isinstance(other, MultiSet) or isinstance(other, TimedMultiSet):
+            return NotImplemented
+        d = dict(self._d)
+        for v, n in other._d.items():
+            have = d.get(v, 0)
+            if have < n:
+                raise MultiSetError(
+                    f"cannot subtract {n}`{show_value(v)} from {self!r}: it has only {have}"
+                )
+            if have == n:
+                del d[v]
+            else:
+                d[v] = have - n
+        return MultiSet._make(d)
+
+    def __mul__(self, k: int) -> "MultiSet":
+        if not isinstance(k, int) or isinstance(k, bool):
+            return NotImplemented
+        if k < 0:
+            raise MultiSetError(f"a multiset can only be scaled by a non-negative int, got {k}")
+        if k == 0:
+            return EMPTY
+        return MultiSet._make({v: n * k for v, n in self._d.items()})
+
+    __rmul__ = __mul__
+
+    def __le__(self, other: "MultiSet") -> bool:
+        if not isinstance(other, MultiSet):
+            return NotImplemented
+        od = other._d
+        return all(od.get(v, 0) >= n for v, n in self._d.items())
+
+    def __ge__(self, other: "MultiSet") -> bool:
+        if not isinstance(other, MultiSet):
+            return NotImplemented
+        return other <= self
+
+    def __lt__(self, other: "MultiSet") -> bool:
+        return self <= other and self != other
+
+    def __gt__(self, other: "MultiSet") -> bool:
+        return other <= self and self != other
+
+    def __eq__(self, other: object) -> bool:
+        if isinstance(other, TimedMultiSet) or not isinstance(other, MultiSet):
+            return NotImplemented if not isinstance(other, MultiSet) else False
+        return self._d == other._d
+
+    def __hash__(self) -> int:
+        h = self._h
+        if h is None:
+            h = self._h = hash(frozenset(self._d.items()))
+        return h
+
+    def __reduce__(self) -> Any:
+        return (MultiSet, (self._d,))
+
+    # -- printing -----------------------------------------------------------
+    def text(self, show: Callable[[Any], str] | None = None, key: Callable[[Any], Any] | None = None) -> str:
+        """CPN Tools' text: ``1`ph(1)++2`ph(3)``; ``empty`` for the empty multiset."""
+        if not self._d:
+            return "empty"
+        show = show or show_value
+        key = key or _generic_key
+        return "++".join(f"{n}`{show(v)}" for v, n in sorted(self._d.items(), key=lambda vn: key(vn[0])))
+
+    def __repr__(self) -> str:
+        return self.text()
+
+
+EMPTY = MultiSet()
+empty = EMPTY
+
+
+def ms(*values: Any) -> MultiSet:
+    """A multiset of the given values (one token each).
+
+    >>> ms(1, 2, 2)
+    1`1++2`2
+    >>> ms()
+    empty
+    """
+    return MultiSet(values)
+
+
+class TimedMultiSet(MultiSet):
+    """An immutable multiset of timed tokens.
+
+    Internally a map from value to the sorted tuple of its tokens'
+    timestamps.  ``count(v)`` and ``size`` ignore time; :meth:`ready`
+    counts tokens whose timestamp is at most a given time.  When tokens are
+    removed (:meth:`take`), the ones with the smallest timestamps go first.
+    """
+
+    __slots__ = ()
+
+    def __init__(self, tokens: Iterable[tuple[Any, float]] | None = None) -> None:
+        d: dict = {}
+        if tokens is not None:
+            for v, t in tokens:
+                d.setdefault(v, []).append(t)
+        self._d = {v: tuple(sorted(ts)) for v, ts in d.items()}
+        self._h = None
+        self._n = None
+
+    @classmethod
+    def _make(cls, d: dict) -> "TimedMultiSet":
+        m = object.__new__(cls)
+        m._d = d
+        m._h = None
+        m._n = None
+        return m
+
+    @property
+    def size(self) -> int:
+        if self._n is None:
+            self._n = sum(len(ts) for ts in self._d.values())
+        return self._n
+
+    def count(self, value: Any) -> int:
+        return len(self._d.get(value, ()))
+
+    __getitem__ = count
+
+    def __iter__(self) -> Iterator:
+        for v, ts in self._d.items():
+            for _ in ts:
+                yield v
+
+    def items(self) -> Iterable[tuple[Any, int]]:  # type: ignore[override]
+        """``(value, multiplicity)`` pairs, ignoring time."""
+        return ((v, len(ts)) for v, ts in self._d.items())
+
+    def timed_items(self) -> Iterator[tuple[Any, float]]:
+        """``(value, timestamp)`` for each token."""
+        for v, ts in self._d.items():
+            for t in ts:
+                yield v, t
+
+    def timestamps(self, value: Any) -> tuple:
+        """The sorted timestamps of the tokens of *value*."""
+        return self._d.get(value, ())
+
+    def untimed(self) -> MultiSet:
+        """The same tokens without timestamps."""
+        return MultiSet._make({v: len(ts) for v, ts in self._d.items()})
+
+    def counts(self) -> dict:
+        return {v: len(ts) for v, ts in self._d.items()}
+
+    def ready(self, value: Any, now: float) -> int:
+        """How many tokens of *value* have a timestamp ``<= now``."""
+        return sum(1 for t in self._d.get(value, ()) if t <= now)
+
+    def take(self, demand: MultiSet) -> "TimedMultiSet":
+        """Remove the tokens of *demand*, earliest timestamps first."""
+        d = dict(self._d)
+        for v, n in demand.items():
+            ts = d.get(v, ())
+            if len(ts) < n:
+                raise MultiSetError(
+                    f"cannot remove {n}`{show_value(v)} from {self!r}: it has only {len(ts)}"
+                )
+            rest = ts[n:]
+            if rest:
+                d[v] = rest
+            else:
+                del d[v]
+        return TimedMultiSet._make(d)
+
+    def put(self, tokens: Iterable[tuple[Any, float]]) -> "TimedMultiSet":
+        """Add ``(value, timestamp)`` tokens."""
+        d = dict(self._d)
+        for v, t in tokens:
+            ts = d.get(v)
+            d[v] = (t,) if ts is None else tuple(sorted(ts + (t,)))
+        return TimedMultiSet._make(d)
+
+    def shifted(self, dt: float, floor: float | None = 0) -> "TimedMultiSet":
+        """Timestamps moved by *dt*, those below *floor* raised to it."""
+        d = {}
+        for v, ts in self._d.items():
+            new = [t + dt for t in ts]
+            if floor is not None:
+                new = [floor if t < floor else t for t in new]
+            d[v] = tuple(new)
+        return TimedMultiSet._make(d)
+
+    def __add__(self, other: Any) -> "TimedMultiSet":
+        if not isinstance(other, TimedMultiSet):
+            return NotImplemented
+        return self.put(other.timed_items())
+
+    def __sub__(self, other: Any) -> "TimedMultiSet":
+        if isinstance(other, TimedMultiSet):
+            return self.take(other.untimed())
+        if isinstance(other, MultiSet):
+            return self.take(other)
+        return NotImplemented
+
+    def __mul__(self, k: int) -> "TimedMultiSet":  # type: ignore[override]
+        if not isinstance(k, int) or k < 0:
+            return NotImplemented
+        return TimedMultiSet._make({v: tuple(sorted(ts * k)) for v, ts in self._d.items()} if k else {})
+
+    __rmul__ = __mul__
+
+    def __le__(self, other: Any) -> bool:
+        if not isinstance(other, MultiSet):
+            return NotImplemented
+        return all(other.count(v) >= len(ts) for v, ts in self._d.items())
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, TimedMultiSet):
+            return False if isinstance(other, MultiSet) else NotImplemented
+        return self._d == other._d
+
+    def __hash__(self) -> int:
+        h = self._h
+        if h is None:
+            h = self._h = hash((TimedMultiSet, frozenset(self._d.items())))
+        return h
+
+    def __reduce__(self) -> Any:
+        return (TimedMultiSet, (list(self.timed_items()),))
+
+    def text(self, show: Callable[[Any], str] | None = None, key: Callable[[Any], Any] | None = None) -> str:
+        """CPN Tools' text: ``1`x@5+++2`y@3``."""
+        if not self._d:
+            return "empty"
+        show = show or show_value
+        key = key or _generic_key
+        parts = []
+        for v, ts in sorted(self._d.items(), key=lambda vt: key(vt[0])):
+            groups: dict = {}
+            for t in ts:
+                groups[t] = groups.get(t, 0) + 1
+            for t, n in groups.items():
+                parts.append(f"{n}`{show(v)}@{_show_time(t)}")
+        return "+++".join(parts)
+
+
+def _show_time(t: float) -> str:
+    if isinstance(t, float) and t.is_integer():
+        return str(int(t))
+    return str(t)

@@ -1,0 +1,336 @@
+"""The compiled net: flat instances, initial state, enabling, firing, successors.
+
+:class:`Net` flattens a module hierarchy and compiles every transition
+instance once (see :mod:`cpn.compiler`).  It is the transition-system
+interface that simulation and analysis build on:
+
+* :attr:`Net.initial_state`;
+* :meth:`Net.enabled` -- the binding elements that may occur next (enabled at
+  the earliest time at which anything is, and of the highest priority);
+* :meth:`Net.fire` -- a pure function ``(state, binding element) -> state``;
+* :meth:`Net.successors` -- all ``(binding element, state)`` pairs;
+* :attr:`TransitionInstance.reads` / ``writes`` -- the places each transition
+  instance reads and writes (LTSmin's dependency matrix).
+
+>>> import cpn
+>>> PH = cpn.colours.index("PH", 1, 3)
+>>> p = cpn.var("p", PH)
+>>> top = cpn.Module("Phil")
+>>> think = top.place("Think", PH, init=PH.all())
+>>> eat = top.place("Eat", PH)
+>>> sticks = top.place("Sticks", PH, init=PH.all())
+>>> take = top.transition("Take")
+>>> _ = top.arc(think, take, p)
+>>> _ = top.arc(sticks, take, lambda p: cpn.ms(p, PH.succ(p)))
+>>> _ = top.arc(take, eat, p)
+>>> net = cpn.Net(top)
+>>> net.enabled(net.initial_state)
+[(Phil'Take 1, <p=ph(1)>), (Phil'Take 1, <p=ph(2)>), (Phil'Take 1, <p=ph(3)>)]
+>>> s1 = net.fire(net.initial_state, net.enabled(net.initial_state)[0])
+>>> print(net.format_state(s1))
+Phil'Think 1: 1`ph(2)++1`ph(3)
+Phil'Eat 1: 1`ph(1)
+Phil'Sticks 1: 1`ph(3)
+>>> net.enabled(s1)
+[]
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from typing import Any
+
+from .compiler import CompiledTransition, compile_transition
+from .errors import ModelError, NotEnabledError, UnknownElementError
+from .flatten import flatten
+from .inscriptions import Var
+from .module import Module
+from .multiset import MultiSet, TimedMultiSet
+from .state import BindingElement, PlaceInstance, State, TransitionInstance
+
+__all__ = ["Net"]
+
+
+class Net:
+    """A hierarchical CPN, flattened and compiled.
+
+    Parameters
+    ----------
+    top:
+        The top module (CPN Tools: the prime page).
+    declarations:
+        Variables that inscriptions anywhere may name by parameter.
+    check_colours:
+        Check every produced token against its place's colour set (default).
+    name:
+        A name for reports (defaults to the top module's name).
+    """
+
+    def __init__(
+        self,
+        top: Module,
+        declarations: Iterable[Var] = (),
+        check_colours: bool = True,
+        name: str | None = None,
+    ) -> None:
+        self.top = top
+        self.name = name or top.name
+        flat = flatten(top)
+        self._flat = flat
+        globals_ = {v.name: v for v in declarations}
+        self.places: tuple[PlaceInstance, ...] = tuple(
+            PlaceInstance(p.index, p.name, p.colour_set, p.module, p.instance, tuple(p.members)) for p in flat.places
+        )
+        compiled = [compile_transition(flat, ft, globals_, check_colours) for ft in flat.transitions]
+        self._compiled: tuple[CompiledTransition, ...] = tuple(compiled)
+        self.transitions: tuple[TransitionInstance, ...] = tuple(
+            TransitionInstance(c.index, c.name, ft.module.name, ft.instance, c.priority, c.variables, c.reads, c.writes)
+            for c, ft in zip(compiled, flat.transitions)
+        )
+        for ti, ft in zip(self.transitions, flat.transitions):
+            ti.colour_sets = tuple(_var_cs(ft, v, globals_) for v in ti.variables)  # type: ignore[attr-defined]
+        self.is_timed = any(p.colour_set.timed for p in self.places)
+        self._place_alias = dict(flat.aliases)
+        self._trans_alias = dict(flat.transition_aliases)
+        self._timed_places = tuple(p.index for p in self.places if p.colour_set.timed)
+        init = []
+        for p in flat.places:
+            if p.colour_set.timed:
+                if isinstance(p.init, TimedMultiSet):
+                    init.append(p.init)
+                else:
+                    init.append(TimedMultiSet((v, 0) for v in p.init))
+            else:
+                init.append(MultiSet._make(dict(p.init.items())))
+        self.initial_state = State(tuple(init), 0)
+        # priority groups, highest first, for untimed enabling
+        groups: dict[int, list[int]] = {}
+        for c in compiled:
+            groups.setdefault(c.priority, []).append(c.index)
+        self._groups = [(prio, tuple(idx)) for prio, idx in sorted(groups.items())]
+        self._single_priority = len(self._groups) <= 1
+
+    # -- lookups ------------------------------------------------------------
+    @property
+    def initial_marking(self) -> State:
+        return self.initial_state
+
+    def place(self, name: str | int) -> PlaceInstance:
+        """A place instance by name (``"Module'Place 1"``, any fusion member or
+        port name, or the bare ``"Place"`` when unique) or index."""
+        return self.places[self.place_index(name)]
+
+    def place_index(self, name: str | int) -> int:
+        if isinstance(name, int):
+            if not 0 <= name < len(self.places):
+                raise UnknownElementError(f"no place instance with index {name}; the net has {len(self.places)}")
+            return name
+        if name in self._place_alias:
+            return self._place_alias[name]
+        matches = {i for alias, i in self._place_alias.items()
+                   if alias.rsplit(" ", 1)[0] == name or alias.split("'", 1)[1].rsplit(" ", 1)[0] == name}
+        if len(matches) == 1:
+            return matches.pop()
+        if matches:
+            names = sorted(self.places[i].name for i in matches)
+            raise UnknownElementError(f"place name {name!r} is ambiguous: {names}")
+        raise UnknownElementError(
+            f"net {self.name} has no place {name!r}; place instances: {[p.name for p in self.places][:20]}"
+        )
+
+    def transition(self, name: str | int) -> TransitionInstance:
+        """A transition instance by name (``"Module'Trans 1"`` or a unique bare name) or index."""
+        if isinstance(name, int):
+            return self.transitions[name]
+        if name in self._trans_alias:
+            return self.transitions[self._trans_alias[name]]
+        matches = [t for t in self.transitions
+                   if t.label == name or t.label.split("'", 1)[1] == name]
+        if len(matches) == 1:
+            return matches[0]
+        if matches:
+            raise UnknownElementError(f"transition name {name!r} is ambiguous: {[t.name for t in matches]}")
+        raise UnknownElementError(
+            f"net {self.name} has no transition {name!r}; transition instances: "
+            f"{[t.name for t in self.transitions][:20]}"
+        )
+
+    def source(self, transition: str | int) -> str:
+        """The generated Python source of a transition instance."""
+        return self._compiled[self.transition(transition).index].source
+
+    # -- states -------------------------------------------------------------
+    def state(self, marking: Mapping[str, Any], time: Any = 0) -> State:
+        """A state from ``{place name: multiset or iterable}``; absent places are empty."""
+        ms_ = [MultiSet() if not p.colour_set.timed else TimedMultiSet() for p in self.places]
+        for name, tokens in marking.items():
+            i = self.place_index(name)
+            cs = self.places[i].colour_set
+            if isinstance(tokens, TimedMultiSet):
+                m = tokens
+            else:
+                m = tokens if isinstance(tokens, MultiSet) else MultiSet(list(tokens))
+                if cs.timed:
+                    m = TimedMultiSet((v, time) for v in m)
+            for v in m.distinct():
+                cs.check(v, f"place {self.places[i].name}")
+            ms_[i] = m
+        return State(tuple(ms_), time)
+
+    def tokens(self, state: State, place: str | int) -> MultiSet:
+        """The multiset on a place instance."""
+        return state.marking[self.place_index(place)]
+
+    def marking(self, state: State) -> dict[str, MultiSet]:
+        """``{place instance name: multiset}`` for the non-empty places."""
+        return {p.name: m for p, m in zip(self.places, state.marking) if m}
+
+    def format_state(self, state: State, empty: bool = False) -> str:
+        """The marking in CPN Tools' text, one place instance per line."""
+        lines = []
+        for p, m in zip(self.places, state.marking):
+            if m or empty:
+                lines.append(f"{p.name}: {m.text(p.colour_set.show, p.colour_set.key)}")
+        if self.is_timed:
+            lines.append(f"time: {state.time}")
+        return "\n".join(lines)
+
+    def format_binding(self, be: BindingElement) -> str:
+        """A binding element as CPN Tools prints it, values shown by their colour sets."""
+        t = be.transition
+        css = getattr(t, "colour_sets", (None,) * len(t.variables))
+        inner = ",".join(
+            f"{k}={cs.show(v) if cs is not None else repr(v)}" for k, v, cs in zip(t.variables, be.values, css)
+        )
+        return f"({t.name}, <{inner}>)"
+
+    def condense(self, state: State) -> State:
+        """Time condensation (the time-equivalence method): model time set to 0,
+        timestamps made relative to it, those in the past set to 0."""
+        if not self.is_timed:
+            return state
+        now = state.time
+        if not now and all(all(t >= 0 for _, t in state.marking[i].timed_items()) for i in self._timed_places):
+            return state
+        m = list(state.marking)
+        for i in self._timed_places:
+            if m[i]:
+                m[i] = m[i].shifted(-now, 0)
+        return State(tuple(m), 0)
+
+    # -- enabling and firing -------------------------------------------------
+    def _all_bindings(self, marking: tuple) -> list:
+        out = []
+        comp = self._compiled
+        trs = self.transitions
+        for c in comp:
+            t = trs[c.index]
+            for b in c.enum(marking):
+                out.append((t, b))
+        return out
+
+    def enabled(self, state: State) -> list[BindingElement]:
+        """The binding elements that may occur next in *state*.
+
+        Untimed: those enabled, of the highest priority.  Timed: those enabled
+        at the earliest time ``t >= state.time`` at which any is (see
+        :meth:`enabling_time`), then of the highest priority.
+        """
+        return [be for be, _ in self._enabled_timed(state)[1]] if self.is_timed else self._enabled_untimed(state.marking)
+
+    def _enabled_untimed(self, marking: tuple) -> list[BindingElement]:
+        comp = self._compiled
+        trs = self.transitions
+        BE = BindingElement
+        for _, group in self._groups:
+            out = []
+            for i in group:
+                t = trs[i]
+                for b in comp[i].enum(marking):
+                    out.append(BE(t, b))
+            if out:
+                return out
+        return []
+
+    def _enabled_timed(self, state: State) -> tuple[Any, list]:
+        now = state.time
+        found = []
+        comp = self._compiled
+        trs = self.transitions
+        for c in comp:
+            t = trs[c.index]
+            for b, rt in c.enum(state.marking):
+                found.append((BindingElement(t, b), rt if rt > now else now))
+        if not found:
+            return None, []
+        tmin = min(rt for _, rt in found)
+        ready = [(be, rt) for be, rt in found if rt <= tmin]
+        if not self._single_priority:
+            best = min(be.transition.priority for be, _ in ready)
+            ready = [(be, rt) for be, rt in ready if be.transition.priority == best]
+        return tmin, ready
+
+    def enabling_time(self, state: State) -> Any:
+        """The earliest model time ``>= state.time`` at which a binding element is
+        enabled, or ``None`` in a dead marking."""
+        if not self.is_timed:
+            return state.time if self._enabled_untimed(state.marking) else None
+        return self._enabled_timed(state)[0]
+
+    def is_enabled(self, state: State, be: BindingElement) -> bool:
+        return be in self.enabled(state)
+
+    def fire(self, state: State, be: BindingElement) -> State:
+        """The state after *be* occurs in *state* (checked: *be* must be enabled)."""
+        if self.is_timed:
+            t, ready = self._enabled_timed(state)
+            if not any(b == be for b, _ in ready):
+                raise NotEnabledError(
+                    f"binding element {self.format_binding(be)} is not enabled in this state "
+                    f"(model time {state.time}; enabled: {[self.format_binding(b) for b, _ in ready][:10]})"
+                )
+            return self._occur(state, be, t)
+        if be not in self._enabled_untimed(state.marking):
+            raise NotEnabledError(
+                f"binding element {self.format_binding(be)} is not enabled in this state "
+                f"(enabled: {[self.format_binding(b) for b in self.enabled(state)][:10]})"
+            )
+        return State(self._compiled[be.transition.index].apply(state.marking, be.values, 0), 0)
+
+    def _occur(self, state: State, be: BindingElement, t: Any) -> State:
+        return State(self._compiled[be.transition.index].apply(state.marking, be.values, t), t)
+
+    def successors(self, state: State) -> list[tuple[BindingElement, State]]:
+        """All ``(binding element, successor state)`` pairs of *state*."""
+        if not self.is_timed:
+            m = state.marking
+            comp = self._compiled
+            out = []
+            for be in self._enabled_untimed(m):
+                out.append((be, State(comp[be.transition.index].apply(m, be.values, 0), 0)))
+            return out
+        t, ready = self._enabled_timed(state)
+        return [(be, self._occur(state, be, t)) for be, _ in ready]
+
+    def binding_element(self, transition: str | int, **binding: Any) -> BindingElement:
+        """Make a binding element from a transition name and variable values."""
+        t = self.transition(transition)
+        missing = [v for v in t.variables if v not in binding]
+        extra = [k for k in binding if k not in t.variables]
+        if missing or extra:
+            raise ModelError(
+                f"transition {t.name} has variables {list(t.variables)}; missing {missing}, unknown {extra}"
+            )
+        return BindingElement(t, tuple(binding[v] for v in t.variables))
+
+    def __repr__(self) -> str:
+        kind = "timed " if self.is_timed else ""
+        return f"<{kind}net {self.name}: {len(self.places)} place instances, {len(self.transitions)} transition instances>"
+
+
+def _var_cs(ft: Any, name: str, globals_: dict) -> Any:
+    for v in ft.decl.variables:
+        if v.name == name:
+            return v.colour_set
+    v = ft.module._declared.get(name) or globals_.get(name)
+    return v.colour_set if v is not None else None
