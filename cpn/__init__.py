@@ -30,7 +30,7 @@ from .errors import (
     NotEnabledError,
     UnknownElementError,
 )
-from .inscriptions import P_HIGH, P_LOW, P_NORMAL, Const, Var, var
+from .inscriptions import P_HIGH, P_LOW, P_NORMAL, Const, Copies, Sum, Tuple, Var, var
 from .module import Arc, Module, Place, Substitution, Transition
 from .multiset import MultiSet, TimedMultiSet, empty, ms
 from .net import Net
@@ -56,6 +56,9 @@ __all__ = [
     "UnknownElementError",
     "Var",
     "Const",
+    "Tuple",
+    "Sum",
+    "Copies",
     "var",
     "P_HIGH",
     "P_NORMAL",

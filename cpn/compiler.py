@@ -30,7 +30,8 @@ from .colours import ENUMERATION_LIMIT, ColourSet
 from .errors import CPNError, ColourError, InscriptionError
 from .flatten import FlatNet, FlatPlace, FlatTransition, same_colour_set
 from .inscriptions import Const, Pattern, Tuple, Var, parameters, term_list
-from .multiset import MultiSet, TimedMultiSet
+from .multiset import MultiSet, TimedMultiSet, _items_hash
+from .state import BindingElement, State
 
 __all__ = ["CompiledTransition", "compile_transition"]
 
@@ -43,10 +44,12 @@ class CompiledTransition:
     variables: tuple[str, ...]
     enum: Callable
     apply: Callable
+    succ: Callable | None
     reads: frozenset[int]
     writes: frozenset[int]
     inputs: frozenset[int]
     outputs: frozenset[int]
+    namespace: dict = field(repr=False, default_factory=dict)
     source: str = field(repr=False, default="")
 
 
@@ -285,7 +288,9 @@ def compile_transition(
                      ("_covers", _covers), ("_ready", _ready), ("_sub_u", _sub_untimed),
                      ("_sub_t", _sub_timed), ("_sub_e", _sub_expr), ("_add_u", _add_untimed),
                      ("_put", _put), ("_code_out", _code_out), ("_IE", InscriptionError),
-                     ("_CPNError", CPNError), ("_MSType", MultiSet), ("_TMSType", TimedMultiSet)):
+                     ("_CPNError", CPNError), ("_MSType", MultiSet), ("_TMSType", TimedMultiSet),
+                     ("_onew", object.__new__), ("_tnew", tuple.__new__), ("_BE", BindingElement),
+                     ("_State", State), ("_T", None), ("_hash", hash), ("_ihash", _items_hash)):
         g.ns[name] = fn
 
     def vname(v: str) -> str:
@@ -326,199 +331,272 @@ def compile_transition(
             raise AssertionError(pat)
 
     # ------------------------------------------------------------------
-    # enum
-    g.emit(0, "def enum(M):")
-    depth = 1
-    g.emit(depth, "try:")
-    depth = 2
-    input_places = sorted(ins)
-    for pidx in input_places:
-        g.emit(depth, f"_d{pidx} = M[{pidx}]._d")
-    for pidx, w in inhibitors:
-        if w == 1:
-            g.emit(depth, f"if M[{pidx}]._d: return")
-        else:
-            g.emit(depth, f"if M[{pidx}].size >= {w}: return")
-    for pidx in input_places:
-        if any(isinstance(t, Pattern) for _, t in ins[pidx]):
-            g.emit(depth, f"if not _d{pidx}: return")
-    if timed_net:
-        g.emit(depth, "_rt = 0")
+    # enum (and, for untimed nets, the fused successor generator)
+    def emit_sub_inline(d: str, h: str, val: str, k: int, depth: int) -> None:
+        o = g.tmp("_o")
+        g.emit(depth, f"{o} = {d}[{val}]")
+        g.emit(depth, f"if {h} is not None: {h} -= _hash(({val}, {o}))")
+        g.emit(depth, f"if {o} > {k}:")
+        g.emit(depth + 1, f"{d}[{val}] = {o} - {k}")
+        g.emit(depth + 1, f"if {h} is not None: {h} += _hash(({val}, {o} - {k}))")
+        g.emit(depth, f"elif {o} == {k}: del {d}[{val}]")
+        g.emit(depth, f"else: raise KeyError({val})")
 
-    bnd: set[str] = set()
-    guards_left = list(tr.guard)
-    checks_left = list(input_places)
-    fail = "return"
-    single_matched: set[int] = set()
+    def emit_add_inline(d: str, h: str, val: str, k: int, depth: int) -> None:
+        o = g.tmp("_o")
+        g.emit(depth, f"{o} = {d}.get({val}, 0)")
+        g.emit(depth, f"{d}[{val}] = {o} + {k}")
+        g.emit(depth, f"if {h} is not None:")
+        g.emit(depth + 1, f"if {o}: {h} -= _hash(({val}, {o}))")
+        g.emit(depth + 1, f"{h} += _hash(({val}, {o} + {k}))")
 
-    def place_vars(pidx: int) -> set[str]:
-        out: set[str] = set()
-        for _, term in ins[pidx]:
-            out.update(_vars_of(term))
-        return out
+    touched = sorted(set(ins) | set(outs) | resets)
 
-    def emit_ready(depth: int, fail: str) -> None:
-        for gd in list(guards_left):
-            if set(parameters(gd)) <= bnd:
-                g.emit(depth, f"if not {call_code(gd)}: {fail}")
-                guards_left.remove(gd)
-        for pidx in list(checks_left):
-            if place_vars(pidx) <= bnd:
-                checks_left.remove(pidx)
-                if pidx in single_matched:
-                    continue
-                emit_check(pidx, depth, fail)
-
-    def emit_check(pidx: int, depth: int, fail: str) -> None:
-        terms = ins[pidx]
-        timed = places[pidx].colour_set.timed
-        d = f"_d{pidx}"
-        if not timed and len(terms) == 1 and isinstance(terms[0][1], Pattern):
-            k, term = terms[0]
-            val = value_code(term)
-            if k == 1:
-                g.emit(depth, f"if {val} not in {d}: {fail}")
+    def gen_apply_body(depth: int, cache: dict, unpack: bool) -> None:
+        if variables and unpack:
+            g.emit(depth, ", ".join(vname(v) for v in variables) + ", = b")
+        if tr.code is not None:
+            if code_outputs:
+                g.emit(depth, ", ".join(vname(v) for v in code_outputs)
+                       + f", = _code_out({call_code(tr.code)}, {code_outputs!r}, {where!r})")
             else:
-                g.emit(depth, f"if {d}.get({val}, 0) < {k}: {fail}")
-            return
-        if timed and len(terms) == 1 and isinstance(terms[0][1], Pattern):
-            k, term = terms[0]
-            t = g.tmp()
-            g.emit(depth, f"{t} = {d}.get({value_code(term)})")
-            g.emit(depth, f"if {t} is None or len({t}) < {k}: {fail}")
-            g.emit(depth, f"if {t}[{k - 1}] > _rt: _rt = {t}[{k - 1}]")
-            return
-        m = g.tmp("_m")
-        g.emit(depth, f"{m} = {{}}")
-        for k, term in terms:
-            if isinstance(term, Pattern):
-                val = value_code(term)
-                g.emit(depth, f"{m}[{val}] = {m}.get({val}, 0) + {k}")
-            else:
-                g.emit(depth, f"_acc({m}, {call_code(term)}, {k})")
-        if timed:
-            r = g.tmp("_r")
-            g.emit(depth, f"{r} = _ready({d}, {m})")
-            g.emit(depth, f"if {r} is None: {fail}")
-            g.emit(depth, f"if {r} > _rt: _rt = {r}")
-        else:
-            g.emit(depth, f"if not _covers({d}, {m}): {fail}")
-
-    emit_ready(depth, fail)
-    loop_no = itertools.count()
-
-    def open_loop(header: str, depth: int) -> int:
+                g.emit(depth, call_code(tr.code))
         if timed_net:
-            saved = f"_rtl{next(loop_no)}"
-            g.emit(depth, f"{saved} = _rt")
-            g.emit(depth, header)
-            g.emit(depth + 1, f"_rt = {saved}")
-        else:
-            g.emit(depth, header)
-        return depth + 1
-
-    for pidx, k, pat in matchers:
-        tok = g.tmp("_tok")
-        timed = places[pidx].colour_set.timed
-        alone = len(ins[pidx]) == 1
-        depth = open_loop(f"for {tok} in _d{pidx}:", depth)
-        fail = "continue"
-        if alone and not timed and k > 1:
-            g.emit(depth, f"if _d{pidx}[{tok}] < {k}: continue")
-        if alone and timed:
-            ts = g.tmp()
-            g.emit(depth, f"{ts} = _d{pidx}[{tok}]")
-            if k > 1:
-                g.emit(depth, f"if len({ts}) < {k}: continue")
-        match_code(pat, tok, bnd, depth, fail, places[pidx].colour_set)
-        if alone:
-            single_matched.add(pidx)
+            if callable(tr.delay):
+                g.emit(depth, f"_tdelay = {call_code(tr.delay)}")
+            else:
+                g.emit(depth, f"_tdelay = {tr.delay!r}")
+        g.emit(depth, "L = list(M)")
+        for pidx in touched:
+            pl = places[pidx]
+            timed = pl.colour_set.timed
+            # pure read (double arcs with the same inscription): nothing changes
+            if (not timed and pidx not in resets and pidx in in_arcs and pidx in out_arcs
+                    and _same_arcs(in_arcs[pidx], out_arcs[pidx])):
+                continue
+            d = g.tmp("_d")
+            h = g.tmp("_h")
+            if pidx in resets:
+                g.emit(depth, f"{d} = {{}}")
+                g.emit(depth, f"{h} = 0")
+            else:
+                g.emit(depth, f"{d} = dict(M[{pidx}]._d)")
+                if not timed:
+                    g.emit(depth, f"{h} = M[{pidx}]._h")
+                for i, (k, term) in enumerate(ins.get(pidx, ())):
+                    if isinstance(term, Pattern):
+                        val = value_code(term)
+                        if timed:
+                            g.emit(depth, f"_sub_t({d}, {val}, {k})")
+                        else:
+                            if not isinstance(term, Var):
+                                v = g.tmp("_v")
+                                g.emit(depth, f"{v} = {val}")
+                                val = v
+                            emit_sub_inline(d, h, val, k, depth)
+                    else:
+                        r = cache.get((pidx, i))
+                        if r is None:
+                            r = g.tmp("_r")
+                            g.emit(depth, f"{r} = {call_code(term)}")
+                        if timed:
+                            g.emit(depth, f"_sub_e({d}, {r}, {k}, True)")
+                        else:
+                            g.emit(depth, f"if isinstance({r}, _MSType): _sub_e({d}, {r}, {k}, False); {h} = None")
+                            g.emit(depth, "else:")
+                            emit_sub_inline(d, h, r, k, depth + 1)
+            member = g.const(_member_test(pl.colour_set), "_in")
+            cs = g.const(pl.colour_set, "_cs")
+            for k, term, adelay in outs.get(pidx, ()):
+                if isinstance(term, Pattern):
+                    val = value_code(term)
+                    needs_check = check_colours and _needs_check(term, pl, bound_cs, code_outputs)
+                    if isinstance(term, Const) and check_colours:
+                        pl.colour_set.check(term.value, f"{where}, output arc to place {pl.name}")
+                    if needs_check or not isinstance(term, Var):
+                        t = g.tmp()
+                        g.emit(depth, f"{t} = {val}")
+                        val = t
+                    if needs_check:
+                        g.emit(depth, f"if {val} not in {member}: raise {g.const(_colour_error, '_ce')}({val}, {pl.name!r}, {where!r}, {cs})")
+                    if timed:
+                        g.emit(depth, f"_put({d}, {val}, now + _tdelay + {_delay_code(adelay, call_code)}, {k})")
+                    else:
+                        emit_add_inline(d, h, val, k, depth)
+                else:
+                    r = g.tmp("_r")
+                    g.emit(depth, f"{r} = {call_code(term)}")
+                    helper = g.const(_add_expr, "_ae")
+                    chk = member if check_colours else "None"
+                    if timed:
+                        g.emit(depth, f"{helper}({d}, {r}, {k}, {chk}, {cs}, {pl.name!r}, {where!r}, now + _tdelay + {_delay_code(adelay, call_code)})")
+                    else:
+                        g.emit(depth, f"if isinstance({r}, _MSType): {helper}({d}, {r}, {k}, {chk}, {cs}, {pl.name!r}, {where!r}, None); {h} = None")
+                        g.emit(depth, "else:")
+                        if check_colours:
+                            g.emit(depth + 1, f"if {r} not in {member}: raise {g.const(_colour_error, '_ce')}({r}, {pl.name!r}, {where!r}, {cs})")
+                        emit_add_inline(d, h, r, k, depth + 1)
             if timed:
-                g.emit(depth, f"if {ts}[{k - 1}] > _rt: _rt = {ts}[{k - 1}]")
-        emit_ready(depth, fail)
-    for v in free:
-        depth = open_loop(f"for {vname(v)} in {g.const(bound_cs[v].all(), '_all')}:", depth)
-        fail = "continue"
-        bnd.add(v)
-        emit_ready(depth, fail)
-    assert not guards_left and not checks_left, (guards_left, checks_left)
-    btuple = "(" + "".join(vname(v) + ", " for v in variables) + ")"
-    if timed_net:
-        g.emit(depth, f"yield {btuple}, _rt")
-    else:
-        g.emit(depth, f"yield {btuple}")
-    g.emit(1, "except _CPNError:")
-    g.emit(2, "raise")
-    g.emit(1, "except Exception as e:")
-    g.emit(2, f"raise _IE({(where + ': an inscription raised ')!r} + type(e).__name__ + ': ' + str(e)) from e")
-    enum_src = "\n".join(g.lines)
+                g.emit(depth, f"L[{pidx}] = _TMS({d})")
+            else:
+                m = g.tmp("_ms")
+                g.emit(depth, f"if {h} is None: {h} = _ihash({d})")
+                g.emit(depth, f"{m} = _onew(_MSType); {m}._d = {d}; {m}._h = {h}; {m}._n = None")
+                g.emit(depth, f"L[{pidx}] = {m}")
 
+    def gen_enum(fused: bool) -> str:
+        g.lines = []
+        g.emit(0, "def succ(M):" if fused else "def enum(M):")
+        depth = 1
+        g.emit(depth, "try:")
+        depth = 2
+        input_places = sorted(ins)
+        for pidx in input_places:
+            g.emit(depth, f"_d{pidx} = M[{pidx}]._d")
+        for pidx, w in inhibitors:
+            if w == 1:
+                g.emit(depth, f"if M[{pidx}]._d: return")
+            else:
+                g.emit(depth, f"if M[{pidx}].size >= {w}: return")
+        for pidx in input_places:
+            if any(isinstance(t, Pattern) for _, t in ins[pidx]):
+                g.emit(depth, f"if not _d{pidx}: return")
+        if timed_net:
+            g.emit(depth, "_rt = 0")
 
-    # ------------------------------------------------------------------
+        bnd: set[str] = set()
+        cache: dict = {}
+        guards_left = list(tr.guard)
+        checks_left = list(input_places)
+        fail = "return"
+        single_matched: set[int] = set()
+
+        def place_vars(pidx: int) -> set[str]:
+            out: set[str] = set()
+            for _, term in ins[pidx]:
+                out.update(_vars_of(term))
+            return out
+
+        def emit_ready(depth: int, fail: str) -> None:
+            for gd in list(guards_left):
+                if set(parameters(gd)) <= bnd:
+                    g.emit(depth, f"if not {call_code(gd)}: {fail}")
+                    guards_left.remove(gd)
+            for pidx in list(checks_left):
+                if place_vars(pidx) <= bnd:
+                    checks_left.remove(pidx)
+                    if pidx in single_matched:
+                        continue
+                    emit_check(pidx, depth, fail)
+
+        def emit_check(pidx: int, depth: int, fail: str) -> None:
+            terms = ins[pidx]
+            timed = places[pidx].colour_set.timed
+            d = f"_d{pidx}"
+            if not timed and len(terms) == 1 and isinstance(terms[0][1], Pattern):
+                k, term = terms[0]
+                val = value_code(term)
+                if k == 1:
+                    g.emit(depth, f"if {val} not in {d}: {fail}")
+                else:
+                    g.emit(depth, f"if {d}.get({val}, 0) < {k}: {fail}")
+                return
+            if not timed and len(terms) == 1:
+                k, term = terms[0]
+                e = g.tmp("_e")
+                g.emit(depth, f"{e} = {call_code(term)}")
+                cache[(pidx, 0)] = e
+                g.emit(depth, f"if isinstance({e}, _MSType):")
+                g.emit(depth + 1, f"if not _covers({d}, {{_v: _n * {k} for _v, _n in {e}._d.items()}}): {fail}")
+                g.emit(depth, f"elif {d}.get({e}, 0) < {k}: {fail}")
+                return
+            if timed and len(terms) == 1 and isinstance(terms[0][1], Pattern):
+                k, term = terms[0]
+                t = g.tmp()
+                g.emit(depth, f"{t} = {d}.get({value_code(term)})")
+                g.emit(depth, f"if {t} is None or len({t}) < {k}: {fail}")
+                g.emit(depth, f"if {t}[{k - 1}] > _rt: _rt = {t}[{k - 1}]")
+                return
+            m = g.tmp("_m")
+            g.emit(depth, f"{m} = {{}}")
+            for i, (k, term) in enumerate(terms):
+                if isinstance(term, Pattern):
+                    val = value_code(term)
+                    g.emit(depth, f"{m}[{val}] = {m}.get({val}, 0) + {k}")
+                else:
+                    e = g.tmp("_e")
+                    g.emit(depth, f"{e} = {call_code(term)}")
+                    cache[(pidx, i)] = e
+                    g.emit(depth, f"_acc({m}, {e}, {k})")
+            if timed:
+                r = g.tmp("_r")
+                g.emit(depth, f"{r} = _ready({d}, {m})")
+                g.emit(depth, f"if {r} is None: {fail}")
+                g.emit(depth, f"if {r} > _rt: _rt = {r}")
+            else:
+                g.emit(depth, f"if not _covers({d}, {m}): {fail}")
+
+        emit_ready(depth, fail)
+        loop_no = itertools.count()
+
+        def open_loop(header: str, depth: int) -> int:
+            if timed_net:
+                saved = f"_rtl{next(loop_no)}"
+                g.emit(depth, f"{saved} = _rt")
+                g.emit(depth, header)
+                g.emit(depth + 1, f"_rt = {saved}")
+            else:
+                g.emit(depth, header)
+            return depth + 1
+
+        for pidx, k, pat in matchers:
+            tok = g.tmp("_tok")
+            timed = places[pidx].colour_set.timed
+            alone = len(ins[pidx]) == 1
+            depth = open_loop(f"for {tok} in _d{pidx}:", depth)
+            fail = "continue"
+            if alone and not timed and k > 1:
+                g.emit(depth, f"if _d{pidx}[{tok}] < {k}: continue")
+            if alone and timed:
+                ts = g.tmp()
+                g.emit(depth, f"{ts} = _d{pidx}[{tok}]")
+                if k > 1:
+                    g.emit(depth, f"if len({ts}) < {k}: continue")
+            match_code(pat, tok, bnd, depth, fail, places[pidx].colour_set)
+            if alone:
+                single_matched.add(pidx)
+                if timed:
+                    g.emit(depth, f"if {ts}[{k - 1}] > _rt: _rt = {ts}[{k - 1}]")
+            emit_ready(depth, fail)
+        for v in free:
+            depth = open_loop(f"for {vname(v)} in {g.const(bound_cs[v].all(), '_all')}:", depth)
+            fail = "continue"
+            bnd.add(v)
+            emit_ready(depth, fail)
+        assert not guards_left and not checks_left, (guards_left, checks_left)
+        btuple = "(" + "".join(vname(v) + ", " for v in variables) + ")"
+        if fused:
+            gen_apply_body(depth, cache, unpack=False)
+            g.emit(depth, f"yield _tnew(_BE, (_T, {btuple})), _tnew(_State, (tuple(L), 0))")
+        elif timed_net:
+            g.emit(depth, f"yield {btuple}, _rt")
+        else:
+            g.emit(depth, f"yield {btuple}")
+        g.emit(1, "except _CPNError:")
+        g.emit(2, "raise")
+        g.emit(1, "except Exception as e:")
+        g.emit(2, f"raise _IE({(where + ': an inscription raised ')!r} + type(e).__name__ + ': ' + str(e)) from e")
+        return "\n".join(g.lines)
+
+    enum_src = gen_enum(False)
+    fused_src = gen_enum(True) if not timed_net else ''
+
     # apply
     g.lines = []
     g.emit(0, "def apply(M, b, now):")
     g.emit(1, "try:")
+    gen_apply_body(2, {}, unpack=True)
     depth = 2
-    if variables:
-        g.emit(depth, ", ".join(vname(v) for v in variables) + ", = b")
-    if tr.code is not None:
-        if code_outputs:
-            g.emit(depth, ", ".join(vname(v) for v in code_outputs)
-                   + f", = _code_out({call_code(tr.code)}, {code_outputs!r}, {where!r})")
-        else:
-            g.emit(depth, call_code(tr.code))
-    if timed_net:
-        if callable(tr.delay):
-            g.emit(depth, f"_tdelay = {call_code(tr.delay)}")
-        else:
-            g.emit(depth, f"_tdelay = {tr.delay!r}")
-    g.emit(depth, "L = list(M)")
-
-    touched = sorted(set(ins) | set(outs) | resets)
-    for pidx in touched:
-        pl = places[pidx]
-        timed = pl.colour_set.timed
-        # pure read (double arcs with the same inscription): nothing changes
-        if (not timed and pidx not in resets and pidx in in_arcs and pidx in out_arcs
-                and _same_arcs(in_arcs[pidx], out_arcs[pidx])):
-            continue
-        d = g.tmp("_d")
-        if pidx in resets:
-            g.emit(depth, f"{d} = {{}}")
-        else:
-            g.emit(depth, f"{d} = dict(M[{pidx}]._d)")
-            for k, term in ins.get(pidx, ()):
-                if isinstance(term, Pattern):
-                    g.emit(depth, f"{'_sub_t' if timed else '_sub_u'}({d}, {value_code(term)}, {k})")
-                else:
-                    g.emit(depth, f"_sub_e({d}, {call_code(term)}, {k}, {timed})")
-        for k, term, adelay in outs.get(pidx, ()):
-            if isinstance(term, Pattern):
-                val = value_code(term)
-                needs_check = check_colours and _needs_check(term, pl, bound_cs, code_outputs)
-                if isinstance(term, Const) and check_colours:
-                    pl.colour_set.check(term.value, f"{where}, output arc to place {pl.name}")
-                if needs_check:
-                    cs = g.const(pl.colour_set, "_cs")
-                    t = g.tmp()
-                    g.emit(depth, f"{t} = {val}")
-                    g.emit(depth, f"if {t} not in {cs}: raise {g.const(_colour_error, '_ce')}({t}, {pl.name!r}, {where!r}, {cs})")
-                    val = t
-                if timed:
-                    g.emit(depth, f"_put({d}, {val}, now + _tdelay + {_delay_code(adelay, call_code)}, {k})")
-                else:
-                    g.emit(depth, f"_add_u({d}, {val}, {k})")
-            else:
-                r = g.tmp("_r")
-                g.emit(depth, f"{r} = {call_code(term)}")
-                helper = g.const(_add_expr, "_ae")
-                cs = g.const(pl.colour_set if check_colours else None, "_cs")
-                if timed:
-                    g.emit(depth, f"{helper}({d}, {r}, {k}, {cs}, {pl.name!r}, {where!r}, now + _tdelay + {_delay_code(adelay, call_code)})")
-                else:
-                    g.emit(depth, f"{helper}({d}, {r}, {k}, {cs}, {pl.name!r}, {where!r}, None)")
-        g.emit(depth, f"L[{pidx}] = {'_TMS' if timed else '_MS'}({d})")
     g.emit(depth, "return tuple(L)")
     g.emit(1, "except _CPNError:")
     g.emit(2, "raise")
@@ -526,7 +604,7 @@ def compile_transition(
     g.emit(2, f"raise _IE({(where + ': an inscription raised ')!r} + type(e).__name__ + ': ' + str(e) + ' (binding ' + repr(b) + ')') from e")
     apply_src = "\n".join(g.lines)
 
-    source = enum_src + "\n\n" + apply_src + "\n"
+    source = enum_src + "\n\n" + apply_src + "\n\n" + fused_src + "\n"
     ns = dict(g.ns)
     exec(compile(source, f"<cpn transition {ft.name}>", "exec"), ns)
 
@@ -543,6 +621,8 @@ def compile_transition(
         priority=tr.priority,
         variables=variables,
         enum=ns["enum"],
+        succ=ns.get("succ"),
+        namespace=ns,
         apply=ns["apply"],
         reads=frozenset(inputs),
         writes=frozenset(writes),
@@ -604,11 +684,21 @@ def _colour_error(value: Any, place: str, where: str, cs: ColourSet) -> ColourEr
     )
 
 
-def _add_expr(d: dict, r: Any, k: int, cs: ColourSet | None, place: str, where: str, t: Any) -> None:
+def _member_test(cs: ColourSet) -> Any:
+    """A container answering ``v in it`` fast: a frozenset for small finite sets."""
+    try:
+        if cs.is_finite and cs.size <= ENUMERATION_LIMIT and not isinstance(cs.all()[0], bool):
+            return frozenset(cs.all())
+    except TypeError:  # unhashable values
+        pass
+    return cs
+
+
+def _add_expr(d: dict, r: Any, k: int, member: Any, cs: ColourSet, place: str, where: str, t: Any) -> None:
     if isinstance(r, TimedMultiSet):
         items = [(v, ts) for v, ts in r.timed_items()]
         for v, ts in items:
-            if cs is not None and v not in cs:
+            if member is not None and v not in member:
                 raise _colour_error(v, place, where, cs)
             if t is None:
                 _add_untimed(d, v, k)
@@ -617,14 +707,14 @@ def _add_expr(d: dict, r: Any, k: int, cs: ColourSet | None, place: str, where: 
         return
     if isinstance(r, MultiSet):
         for v, n in r.items():
-            if cs is not None and v not in cs:
+            if member is not None and v not in member:
                 raise _colour_error(v, place, where, cs)
             if t is None:
                 _add_untimed(d, v, n * k)
             else:
                 _put(d, v, t, n * k)
         return
-    if cs is not None and r not in cs:
+    if member is not None and r not in member:
         raise _colour_error(r, place, where, cs)
     if t is None:
         _add_untimed(d, r, k)

@@ -1,7 +1,7 @@
 """Multisets of tokens, untimed and timed.
 
-Both kinds are immutable and hashable from birth; their hash is that of a
-``frozenset`` of their items, which Python mixes well (no XOR of hashes).
+Both kinds are immutable and hashable from birth; the hash is the sum of the
+well-mixed hashes of their ``(value, multiplicity)`` items (no XOR of hashes).
 
 >>> a = ms("x", "y", "y")
 >>> a
@@ -44,11 +44,16 @@ class MultiSet:
 
     Build one from an iterable of values, or from a mapping ``value -> count``.
     Iteration yields each value as many times as it occurs.
+
+    Its hash is computed once, at birth: the exact integer sum of
+    ``hash((value, multiplicity))`` over its items.  Python's tuple hash mixes
+    each item well, and a sum (unlike an XOR) does not cancel equal items; it
+    can be updated incrementally when the engine builds a successor marking.
     """
 
     __slots__ = ("_d", "_h", "_n")
 
-    def __init__(self, tokens: Iterable | Mapping | None = None) -> None:
+    def __new__(cls, tokens: Iterable | Mapping | None = None) -> "MultiSet":
         d: dict = {}
         if tokens is None:
             pass
@@ -63,16 +68,17 @@ class MultiSet:
         else:
             for v in tokens:
                 d[v] = d.get(v, 0) + 1
-        self._d = d
-        self._h: int | None = None
-        self._n: int | None = None
+        return cls._make(d)
+
+    def __init__(self, tokens: Any = None) -> None:
+        pass
 
     @classmethod
-    def _make(cls, d: dict) -> "MultiSet":
+    def _make(cls, d: dict, h: int | None = None) -> "MultiSet":
         """Wrap a dict of positive counts without copying or checking (engine use)."""
         m = object.__new__(cls)
         m._d = d
-        m._h = None
+        m._h = _items_hash(d) if h is None else h
         m._n = None
         return m
 
@@ -174,18 +180,27 @@ class MultiSet:
         return other <= self and self != other
 
     def __eq__(self, other: object) -> bool:
-        if isinstance(other, TimedMultiSet) or not isinstance(other, MultiSet):
-            return NotImplemented if not isinstance(other, MultiSet) else False
-        return self._d == other._d
+        if type(other) is not type(self):
+            if isinstance(other, MultiSet):
+                return False
+            return NotImplemented
+        return self._h == other._h and self._d == other._d  # type: ignore[attr-defined]
+
+    def __ne__(self, other: object) -> bool:
+        r = self.__eq__(other)
+        return r if r is NotImplemented else not r
 
     def __hash__(self) -> int:
-        h = self._h
-        if h is None:
-            h = self._h = hash(frozenset(self._d.items()))
-        return h
+        return self._h
 
     def __reduce__(self) -> Any:
-        return (MultiSet, (self._d,))
+        return (MultiSet, (dict(self._d),))
+
+    def __copy__(self) -> "MultiSet":
+        return self
+
+    def __deepcopy__(self, memo: Any) -> "MultiSet":
+        return self
 
     # -- printing -----------------------------------------------------------
     def text(self, show: Callable[[Any], str] | None = None, key: Callable[[Any], Any] | None = None) -> str:
@@ -198,6 +213,13 @@ class MultiSet:
 
     def __repr__(self) -> str:
         return self.text()
+
+
+def _items_hash(d: dict) -> int:
+    h = 0
+    for item in d.items():
+        h += hash(item)
+    return h
 
 
 EMPTY = MultiSet()
@@ -226,22 +248,12 @@ class TimedMultiSet(MultiSet):
 
     __slots__ = ()
 
-    def __init__(self, tokens: Iterable[tuple[Any, float]] | None = None) -> None:
+    def __new__(cls, tokens: Iterable[tuple[Any, float]] | None = None) -> "TimedMultiSet":
         d: dict = {}
         if tokens is not None:
             for v, t in tokens:
                 d.setdefault(v, []).append(t)
-        self._d = {v: tuple(sorted(ts)) for v, ts in d.items()}
-        self._h = None
-        self._n = None
-
-    @classmethod
-    def _make(cls, d: dict) -> "TimedMultiSet":
-        m = object.__new__(cls)
-        m._d = d
-        m._h = None
-        m._n = None
-        return m
+        return cls._make({v: tuple(sorted(ts)) for v, ts in d.items()})
 
     @property
     def size(self) -> int:
@@ -341,17 +353,6 @@ class TimedMultiSet(MultiSet):
         if not isinstance(other, MultiSet):
             return NotImplemented
         return all(other.count(v) >= len(ts) for v, ts in self._d.items())
-
-    def __eq__(self, other: object) -> bool:
-        if not isinstance(other, TimedMultiSet):
-            return False if isinstance(other, MultiSet) else NotImplemented
-        return self._d == other._d
-
-    def __hash__(self) -> int:
-        h = self._h
-        if h is None:
-            h = self._h = hash((TimedMultiSet, frozenset(self._d.items())))
-        return h
 
     def __reduce__(self) -> Any:
         return (TimedMultiSet, (list(self.timed_items()),))

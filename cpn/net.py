@@ -87,6 +87,8 @@ class Net:
             TransitionInstance(c.index, c.name, ft.module.name, ft.instance, c.priority, c.variables, c.reads, c.writes)
             for c, ft in zip(compiled, flat.transitions)
         )
+        for c, ti in zip(compiled, self.transitions):
+            c.namespace["_T"] = ti  # the fused successor generator yields binding elements of ti
         for ti, ft in zip(self.transitions, flat.transitions):
             ti.colour_sets = tuple(_var_cs(ft, v, globals_) for v in ti.variables)  # type: ignore[attr-defined]
         self.is_timed = any(p.colour_set.timed for p in self.places)
@@ -303,12 +305,15 @@ class Net:
     def successors(self, state: State) -> list[tuple[BindingElement, State]]:
         """All ``(binding element, successor state)`` pairs of *state*."""
         if not self.is_timed:
-            m = state.marking
+            m = state[0]
             comp = self._compiled
-            out = []
-            for be in self._enabled_untimed(m):
-                out.append((be, State(comp[be.transition.index].apply(m, be.values, 0), 0)))
-            return out
+            for _, group in self._groups:
+                out: list = []
+                for i in group:
+                    out.extend(comp[i].succ(m))
+                if out:
+                    return out
+            return []
         t, ready = self._enabled_timed(state)
         return [(be, self._occur(state, be, t)) for be, _ in ready]
 

@@ -11,6 +11,7 @@ variables.
 
 from __future__ import annotations
 
+from operator import itemgetter as _itemgetter
 from typing import Any, NamedTuple
 
 from .colours import show_value
@@ -18,46 +19,30 @@ from .colours import show_value
 __all__ = ["State", "BindingElement", "TransitionInstance", "PlaceInstance"]
 
 
-class State:
-    """A marking (tuple of multisets, one per place instance) and the model time."""
+class State(tuple):
+    """A marking (tuple of multisets, one per place instance) and the model time.
 
-    __slots__ = ("marking", "time", "_h")
+    A ``(marking, time)`` tuple underneath, so hashing and equality run in C.
+    """
 
-    def __init__(self, marking: tuple, time: Any = 0) -> None:
-        self.marking = marking
-        self.time = time
-        self._h: int | None = None
+    __slots__ = ()
 
-    def __getitem__(self, i: int) -> Any:
-        return self.marking[i]
+    def __new__(cls, marking: tuple, time: Any = 0) -> "State":
+        return tuple.__new__(cls, (marking, time))
 
-    def __len__(self) -> int:
-        return len(self.marking)
-
-    def __iter__(self):
-        return iter(self.marking)
-
-    def __hash__(self) -> int:
-        h = self._h
-        if h is None:
-            h = self._h = hash((self.marking, self.time))
-        return h
-
-    def __eq__(self, other: object) -> bool:
-        if not isinstance(other, State):
-            return NotImplemented
-        return self.time == other.time and self.marking == other.marking
+    marking = property(_itemgetter(0), doc="The tuple of multisets, indexed by place instance.")
+    time = property(_itemgetter(1), doc="The model time (0 for an untimed net).")
 
     def replace(self, marking: tuple | None = None, time: Any = None) -> "State":
         """A copy with the marking and/or time replaced (the functional update)."""
-        return State(self.marking if marking is None else marking, self.time if time is None else time)
+        return State(self[0] if marking is None else marking, self[1] if time is None else time)
 
     def __reduce__(self) -> Any:
-        return (State, (self.marking, self.time))
+        return (State, (self[0], self[1]))
 
     def __repr__(self) -> str:
-        parts = [f"{i}: {m!r}" for i, m in enumerate(self.marking) if m]
-        t = f" @{self.time}" if self.time else ""
+        parts = [f"{i}: {m!r}" for i, m in enumerate(self[0]) if m]
+        t = f" @{self[1]}" if self[1] else ""
         return "State(" + ", ".join(parts) + ")" + t
 
 

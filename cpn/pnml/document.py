@@ -1,0 +1,263 @@
+"""Reading the net-type independent part of a PNML document.
+
+A PNML file holds ``<pnml><net id type>`` with one or more (nested) pages of
+places, transitions, arcs and reference nodes, and, for high-level nets,
+declarations.  This module parses the XML, merges the pages, resolves
+``referencePlace`` / ``referenceTransition`` nodes to the node they stand for
+and ignores graphics and tool-specific blocks.  The readers for P/T nets
+(:mod:`cpn.pnml.reader_pt`) and symmetric nets
+(:mod:`cpn.pnml.reader_symmetric`) build on the result.
+
+>>> doc = parse_document('''<pnml xmlns="http://www.pnml.org/version-2009/grammar/pnml">
+...   <net id="n" type="http://www.pnml.org/version-2009/grammar/ptnet">
+...     <page id="p1"><place id="a"/><transition id="t"/></page>
+...     <page id="p2"><referencePlace id="ra" ref="a"/><arc id="e" source="ra" target="t"/></page>
+...   </net></pnml>''')
+>>> doc.kind, [p.id for p in doc.places], [(a.source, a.target) for a in doc.arcs]
+('pt', ['a'], [('a', 't')])
+"""
+
+from __future__ import annotations
+
+import re
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+
+from .errors import PNMLError
+
+__all__ = ["Node", "ArcNode", "Document", "parse_document", "local", "describe", "child", "children", "text_of"]
+
+NET_TYPES = {
+    "ptnet": "pt",
+    "symmetricnet": "symmetric",
+    # High-level nets are read with the symmetric-net reader: whatever goes beyond
+    # symmetric nets is reported element by element as unsupported.
+    "highlevelnet": "symmetric",
+    "pt-hlpng": "symmetric",
+}
+
+
+def local(tag: str) -> str:
+    """The tag without its XML namespace."""
+    return tag.rsplit("}", 1)[-1] if "}" in tag else tag
+
+
+def describe(el: ET.Element) -> str:
+    """``<tag id="...">`` for error messages (the id, or the attributes)."""
+    tag = local(el.tag)
+    if el.get("id") is not None:
+        return f'<{tag} id="{el.get("id")}">'
+    attrs = " ".join(f'{k}="{v}"' for k, v in el.attrib.items())
+    return f"<{tag}{' ' + attrs if attrs else ''}>"
+
+
+def children(el: ET.Element, tag: str | None = None) -> list[ET.Element]:
+    """Child elements (namespace-free tag *tag*), graphics and tool-specific blocks skipped."""
+    out = []
+    for c in el:
+        t = local(c.tag)
+        if t in ("graphics", "toolspecific"):
+            continue
+        if tag is None or t == tag:
+            out.append(c)
+    return out
+
+
+def child(el: ET.Element, tag: str) -> ET.Element | None:
+    """The first child element with tag *tag*, or None."""
+    for c in el:
+        if local(c.tag) == tag:
+            return c
+    return None
+
+
+def text_of(el: ET.Element | None) -> str | None:
+    """The ``<text>`` of a label element (stripped), or None."""
+    if el is None:
+        return None
+    t = child(el, "text")
+    if t is None or t.text is None:
+        return None
+    return t.text.strip()
+
+
+@dataclass
+class Node:
+    """A place or transition of the net (after merging pages)."""
+
+    id: str
+    kind: str  # "place" | "transition"
+    element: ET.Element
+    name: str | None = None
+
+
+@dataclass
+class ArcNode:
+    """An arc; ``source`` and ``target`` are already resolved to place/transition ids."""
+
+    id: str
+    source: str
+    target: str
+    element: ET.Element
+
+
+@dataclass
+class Document:
+    """A PNML net, its pages merged and reference nodes resolved."""
+
+    net_id: str
+    kind: str  # "pt" | "symmetric"
+    net_type: str
+    element: ET.Element
+    name: str | None = None
+    places: list[Node] = field(default_factory=list)
+    transitions: list[Node] = field(default_factory=list)
+    arcs: list[ArcNode] = field(default_factory=list)
+    declarations: list[ET.Element] = field(default_factory=list)
+    nodes: dict[str, Node] = field(default_factory=dict)
+
+
+def _parse_xml(text: str | bytes) -> ET.Element:
+    try:
+        return ET.fromstring(text)
+    except ET.ParseError as e:
+        line, col = getattr(e, "position", (None, None))
+        raise PNMLError(f"bad XML (not well-formed) at line {line}, column {col}: {e}") from None
+
+
+def parse_document(text: str | bytes, net_id: str | None = None) -> Document:
+    """Parse PNML text into a :class:`Document`.
+
+    *net_id* chooses a net when the file holds several (default: the only one).
+    """
+    root = _parse_xml(text)
+    if local(root.tag) != "pnml":
+        raise PNMLError(f"the root element is {describe(root)}, expected <pnml>")
+    nets = [c for c in root if local(c.tag) == "net"]
+    if not nets:
+        raise PNMLError("the <pnml> element contains no <net>")
+    if net_id is not None:
+        chosen = [n for n in nets if n.get("id") == net_id]
+        if not chosen:
+            raise PNMLError(f"no <net id=\"{net_id}\">; the file has {[n.get('id') for n in nets]}")
+        net = chosen[0]
+    elif len(nets) > 1:
+        raise PNMLError(
+            f"the file holds {len(nets)} nets {[n.get('id') for n in nets]}; choose one with net_id="
+        )
+    else:
+        net = nets[0]
+    nid = net.get("id")
+    if not nid:
+        raise PNMLError("<net> has no id attribute; expected <net id=\"...\" type=\"...\">")
+    ntype = net.get("type")
+    if not ntype:
+        raise PNMLError(f"{describe(net)} has no type attribute; expected a ptnet or symmetricnet type URI")
+    short = re.split(r"[/#]", ntype.rstrip("/"))[-1].lower()
+    if short not in NET_TYPES:
+        raise PNMLError(
+            f"{describe(net)}: unknown net type {ntype!r}; expected "
+            "http://www.pnml.org/version-2009/grammar/ptnet or .../symmetricnet"
+        )
+    doc = Document(nid, NET_TYPES[short], ntype, net, name=text_of(child(net, "name")))
+
+    refs: dict[str, tuple[str, str, ET.Element]] = {}  # id -> (kind, ref, element)
+    raw_arcs: list[ET.Element] = []
+    seen: dict[str, ET.Element] = {}
+
+    def note_id(el: ET.Element) -> str:
+        i = el.get("id")
+        if not i:
+            raise PNMLError(f"{describe(el)} has no id attribute; every {local(el.tag)} needs one")
+        if i in seen:
+            raise PNMLError(f"duplicate id {i!r}: {describe(seen[i])} and {describe(el)}")
+        seen[i] = el
+        return i
+
+    def visit(container: ET.Element) -> None:
+        for el in container:
+            tag = local(el.tag)
+            if tag == "page":
+                note_id(el)
+                visit(el)
+            elif tag in ("place", "transition"):
+                i = note_id(el)
+                node = Node(i, tag, el, text_of(child(el, "name")))
+                doc.nodes[i] = node
+                (doc.places if tag == "place" else doc.transitions).append(node)
+            elif tag in ("referencePlace", "referenceTransition"):
+                i = note_id(el)
+                ref = el.get("ref")
+                if not ref:
+                    raise PNMLError(f"{describe(el)} has no ref attribute; expected the id of a node")
+                refs[i] = ("place" if tag == "referencePlace" else "transition", ref, el)
+            elif tag == "arc":
+                note_id(el)
+                raw_arcs.append(el)
+            elif tag == "declaration":
+                doc.declarations.append(el)
+            # name, graphics, toolspecific and unknown labels are ignored
+
+    visit(net)
+
+    def resolve(i: str, where: ET.Element) -> Node:
+        path = [i]
+        while i in refs:
+            kind, ref, el = refs[i]
+            if ref in path:
+                raise PNMLError(f"{describe(el)}: reference cycle {' -> '.join(path + [ref])}")
+            if ref in doc.nodes and doc.nodes[ref].kind != kind:
+                raise PNMLError(f"{describe(el)} refers to {ref!r}, which is a {doc.nodes[ref].kind}, expected a {kind}")
+            if ref not in doc.nodes and ref not in refs:
+                raise PNMLError(f"{describe(el)} refers to {ref!r}, which is no {kind} of the net")
+            path.append(ref)
+            i = ref
+        if i not in doc.nodes:
+            raise PNMLError(f"{describe(where)} refers to {i!r}, which is no place or transition of the net")
+        return doc.nodes[i]
+
+    for el in raw_arcs:
+        for attr in ("source", "target"):
+            if not el.get(attr):
+                raise PNMLError(f"{describe(el)} has no {attr} attribute")
+        s = resolve(el.get("source"), el)  # type: ignore[arg-type]
+        t = resolve(el.get("target"), el)  # type: ignore[arg-type]
+        if s.kind == t.kind:
+            raise PNMLError(
+                f"{describe(el)} connects {s.kind} {s.id!r} to {t.kind} {t.id!r}; "
+                "an arc must connect a place and a transition"
+            )
+        doc.arcs.append(ArcNode(el.get("id"), s.id, t.id, el))  # type: ignore[arg-type]
+    return doc
+
+
+def node_names(nodes: list[Node]) -> dict[str, str]:
+    """Engine names for PNML nodes: the ``<name>`` when it is unique among
+    *nodes*, else the id; quotes (which the engine reserves) become ``_``.
+
+    >>> import xml.etree.ElementTree as ET
+    >>> e = ET.Element("place")
+    >>> node_names([Node("p1", "place", e, "A"), Node("p2", "place", e, "A"), Node("p3", "place", e, "B")])
+    {'p1': 'p1', 'p2': 'p2', 'p3': 'B'}
+    """
+    def clean(s: str) -> str:
+        return s.replace("'", "_").strip()
+
+    count: dict[str, int] = {}
+    for n in nodes:
+        if n.name and clean(n.name):
+            count[clean(n.name)] = count.get(clean(n.name), 0) + 1
+    ids = {clean(n.id) for n in nodes}
+    out: dict[str, str] = {}
+    for n in nodes:
+        nm = clean(n.name) if n.name else ""
+        if nm and count[nm] == 1 and (nm == clean(n.id) or nm not in ids):
+            out[n.id] = nm
+        else:
+            out[n.id] = clean(n.id)
+    return out
+
+
+def module_name(doc: Document) -> str:
+    """A module name for the net: its id, quotes replaced."""
+    return doc.net_id.replace("'", "_")

@@ -1,0 +1,78 @@
+"""Reading P/T nets (``ptnet``) as coloured nets over :data:`cpn.UNIT`.
+
+Each place gets the colour set UNIT and holds ``n`()`` tokens; an arc of
+weight *n* gets the inscription ``n * Const(())``.  A missing initial marking
+is 0 and a missing inscription is 1.
+
+>>> from cpn.pnml.document import parse_document
+>>> doc = parse_document('''<pnml><net id="n" type="http://www.pnml.org/version-2009/grammar/ptnet"><page id="g">
+...   <place id="p"><initialMarking><text>2</text></initialMarking></place>
+...   <transition id="t"/>
+...   <arc id="a" source="p" target="t"><inscription><text>2</text></inscription></arc>
+... </page></net></pnml>''')
+>>> net = build_pt(doc)
+>>> [len(m) for m in net.initial_state.marking], len(net.successors(net.initial_state))
+([2], 1)
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+
+from ..colours import UNIT
+from ..inscriptions import Const, Copies
+from ..module import Module
+from ..multiset import MultiSet
+from ..net import Net
+from .document import Document, child, describe, module_name, node_names, text_of
+from .errors import PNMLError
+
+__all__ = ["build_pt_module", "build_pt", "natural"]
+
+
+def natural(owner: ET.Element, label: str, default: int, positive: bool) -> int:
+    """The integer in ``<label><text>n</text></label>`` of *owner* (or *default* when absent)."""
+    lab = child(owner, label)
+    if lab is None:
+        return default
+    text = text_of(lab)
+    if text is None:
+        raise PNMLError(f"{describe(owner)}: <{label}> has no <text>; expected <{label}><text>n</text></{label}>")
+    try:
+        n = int(text)
+    except ValueError:
+        raise PNMLError(
+            f"{describe(owner)}: <{label}> text {text!r} is not an integer; "
+            f"expected a {'positive' if positive else 'non-negative'} integer"
+        ) from None
+    if n < (1 if positive else 0):
+        raise PNMLError(
+            f"{describe(owner)}: <{label}> is {n}; expected a {'positive' if positive else 'non-negative'} integer"
+        )
+    return n
+
+
+def build_pt_module(doc: Document) -> Module:
+    """The module of a P/T net document."""
+    top = Module(module_name(doc))
+    pnames = node_names(doc.places)
+    tnames = node_names(doc.transitions)
+    places = {}
+    for node in doc.places:
+        n = natural(node.element, "initialMarking", 0, positive=False)
+        places[node.id] = top.place(pnames[node.id], UNIT, init=MultiSet({(): n}))
+    transitions = {node.id: top.transition(tnames[node.id]) for node in doc.transitions}
+    weights: dict[int, object] = {}  # one inscription object per weight: double arcs are recognised
+    for arc in doc.arcs:
+        w = natural(arc.element, "inscription", 1, positive=True)
+        ins = weights.setdefault(w, Const(()) if w == 1 else Copies(w, Const(())))
+        if arc.source in places:
+            top.arc(places[arc.source], transitions[arc.target], ins)
+        else:
+            top.arc(transitions[arc.source], places[arc.target], ins)
+    return top
+
+
+def build_pt(doc: Document) -> Net:
+    """The compiled net of a P/T net document."""
+    return Net(build_pt_module(doc), name=doc.net_id)

@@ -1,0 +1,2 @@
+def dump(*a, **k): raise NotImplementedError
+def dumps(*a, **k): raise NotImplementedError

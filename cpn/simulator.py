@@ -1,0 +1,415 @@
+"""The simulator: a small kernel over a compiled :class:`cpn.Net`.
+
+A :class:`Simulator` holds the current :class:`cpn.State`, a seeded random
+source, a step counter, an optional simulation log and the monitors attached
+to it.  It is used two ways:
+
+* **automatically** -- :meth:`Simulator.run` fires randomly chosen enabled
+  binding elements until a number of steps, a model time, a breakpoint
+  monitor or a dead marking;
+* **step by step** -- :meth:`Simulator.enabled` lists the binding elements
+  that may occur next, :meth:`Simulator.fire` fires a chosen one,
+  :meth:`Simulator.step` fires a random one and :meth:`Simulator.advance_time`
+  moves the clock to the next enabling time.
+
+**Random choice.**  By default (``policy="binding"``) every step picks
+*uniformly among the enabled binding elements* (those of
+:meth:`cpn.Net.enabled`: earliest enabling time, highest priority).  CPN Tools
+instead picks an enabled transition instance first and then one of its
+bindings; ``policy="transition"`` does that (uniform over transition
+instances, then uniform over that instance's bindings).  The two differ when
+transitions have different numbers of bindings -- notably when randomness is
+modelled by free variables (see below), where ``"transition"`` keeps a
+transition with a 10-valued random variable from being chosen 10 times as
+often as its neighbours.
+
+**Randomness in models.**  Inscriptions are pure functions of their
+variables, so CPN ML's ``discrete(1,10)`` or ``ran()`` is modelled by a
+*free variable* over a small finite colour set (bound by no input arc): the
+engine enumerates each value as its own binding element, the state space
+explores every outcome, and the simulator draws one uniformly.  A weighted
+draw is a free variable over a colour set whose values are mapped by the
+inscription (e.g. ``r`` over 1..10 with success when ``r <= 9``: 90 %).
+
+**Reproducibility.**  The random source is a :class:`random.Random` seeded
+from a :class:`numpy.random.SeedSequence`; no global random state is used.
+The same seed (and the same net and monitors) gives the same run;
+:attr:`Simulator.seed` records the entropy used when none was given.
+
+**Monitors** (:mod:`cpn.monitors`) are observers: after each step the
+simulator calls those attached to the occurring transition instance, with
+the binding element and the new (immutable) state.  They cannot change the
+run; a breakpoint monitor only asks it to stop.
+
+>>> import cpn
+>>> PH = cpn.colours.index("PH", 1, 3)
+>>> p = cpn.var("p", PH)
+>>> top = cpn.Module("Ring")
+>>> a = top.place("A", PH, init=PH.all())
+>>> move = top.transition("Move")
+>>> _ = top.arc(a, move, p); _ = top.arc(move, a, lambda p: PH.succ(p))
+>>> sim = Simulator(cpn.Net(top), seed=1, log=True)
+>>> sim.enabled()
+[(Ring'Move 1, <p=ph(1)>), (Ring'Move 1, <p=ph(2)>), (Ring'Move 1, <p=ph(3)>)]
+>>> r = sim.run(steps=5)
+>>> r.steps, r.reason
+(5, 'steps')
+>>> Simulator(cpn.Net(top), seed=1, log=True).run(steps=5).state == r.state
+True
+>>> len(sim.log)
+5
+"""
+
+from __future__ import annotations
+
+import random
+from collections.abc import Iterable
+from dataclasses import dataclass
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from .errors import CPNError, NotEnabledError
+from .net import Net
+from .state import BindingElement, State
+
+__all__ = ["Simulator", "RunResult", "LogEntry", "SimulationError", "make_random"]
+
+_POLICIES = ("binding", "transition")
+
+
+class SimulationError(CPNError, RuntimeError):
+    """A simulator used in a way it cannot honour (e.g. stepping after finish)."""
+
+
+class LogEntry(NamedTuple):
+    """One step of a simulation log: step number (from 1), model time, binding element."""
+
+    step: int
+    time: Any
+    binding_element: BindingElement
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """The outcome of :meth:`Simulator.run`.
+
+    ``reason`` is one of ``"steps"`` (the step limit was reached),
+    ``"until"`` (the next step would occur after the time limit), ``"dead"``
+    (a dead marking), ``"breakpoint"`` (``breakpoint`` names the monitor) or
+    ``"interrupted"`` (Ctrl-C; the result is *partial*).
+    """
+
+    steps: int
+    total_steps: int
+    time: Any
+    state: State
+    reason: str
+    breakpoint: str | None = None
+
+    @property
+    def interrupted(self) -> bool:
+        return self.reason == "interrupted"
+
+    def __str__(self) -> str:
+        why = {"steps": "step limit reached", "until": "time limit reached", "dead": "dead marking",
+               "breakpoint": f"breakpoint {self.breakpoint}", "interrupted": "INTERRUPTED (partial result)"}
+        return f"{self.steps} steps (total {self.total_steps}), model time {self.time}: {why.get(self.reason, self.reason)}"
+
+
+def make_random(seed: int | np.random.SeedSequence | None) -> tuple[random.Random, int | None]:
+    """A :class:`random.Random` seeded from *seed* (an int, a SeedSequence or
+    ``None`` for fresh entropy), and the entropy used (to reproduce the run).
+
+    >>> r1, e1 = make_random(42); r2, _ = make_random(42)
+    >>> r1.random() == r2.random(), e1
+    (True, 42)
+    """
+    if isinstance(seed, np.random.SeedSequence):
+        ss = seed
+    elif seed is None:
+        ss = np.random.SeedSequence()
+    elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+        ss = np.random.SeedSequence(int(seed))
+    else:
+        raise SimulationError(f"seed must be an int, a numpy SeedSequence or None, got {seed!r} ({type(seed).__name__})")
+    words = ss.generate_state(4, np.uint64)
+    value = 0
+    for w in words:
+        value = (value << 64) | int(w)
+    entropy = ss.entropy if isinstance(ss.entropy, int) and not ss.spawn_key else None
+    return random.Random(value), entropy
+
+
+class Simulator:
+    """Simulate a net: random automatic runs or step-by-step use.
+
+    Parameters
+    ----------
+    net:
+        The compiled net.
+    seed:
+        An int, a :class:`numpy.random.SeedSequence` (e.g. from
+        ``SeedSequence.spawn`` for replications) or ``None`` (fresh entropy,
+        recorded in :attr:`seed`).
+    monitors:
+        Monitors (:mod:`cpn.monitors`) to attach.
+    log:
+        Keep a simulation log (:attr:`log`, a list of :class:`LogEntry`).
+    policy:
+        ``"binding"`` (uniform over enabled binding elements, the default) or
+        ``"transition"`` (CPN Tools: uniform over enabled transition
+        instances, then over their bindings).
+    state:
+        Start from this state instead of the initial state.
+    """
+
+    def __init__(
+        self,
+        net: Net,
+        seed: int | np.random.SeedSequence | None = None,
+        monitors: Iterable[Any] = (),
+        log: bool = False,
+        policy: str = "binding",
+        state: State | None = None,
+    ) -> None:
+        if policy not in _POLICIES:
+            raise SimulationError(f"policy must be one of {_POLICIES}, got {policy!r}")
+        self.net = net
+        self.policy = policy
+        self._rng, self.seed = make_random(seed)
+        self.state: State = net.initial_state if state is None else state
+        self.steps = 0
+        self.log: list[LogEntry] | None = [] if log else None
+        self.monitors: list[Any] = []
+        self._triggers: list[tuple] = [() for _ in net.transitions]
+        self._started = False
+        self._finished = False
+        self._done = 0
+        self._last: BindingElement | None = None
+        self._cache: list[list] = []
+        self._cache_marking: tuple | None = None
+        self._affected_cache: list[tuple[int, ...]] | None = None
+        self.attach(*monitors)
+
+    # -- monitors ---------------------------------------------------------
+    def attach(self, *monitors: Any) -> None:
+        """Attach monitors; each is told which transition instances trigger it."""
+        if self._started:
+            raise SimulationError("attach monitors before the first step")
+        names = {m.name for m in self.monitors}
+        for m in monitors:
+            if m.name in names:
+                raise SimulationError(f"two monitors are named {m.name!r}; monitor names must be unique")
+            names.add(m.name)
+            triggers = m.bind(self.net)
+            self.monitors.append(m)
+            idx = range(len(self.net.transitions)) if triggers is None else triggers
+            for i in idx:
+                self._triggers[i] = self._triggers[i] + (m,)
+
+    def monitor(self, name: str) -> Any:
+        """An attached monitor by name."""
+        for m in self.monitors:
+            if m.name == name:
+                return m
+        raise KeyError(f"no monitor named {name!r}; monitors: {[m.name for m in self.monitors]}")
+
+    def start(self) -> None:
+        """Begin the simulation: call each monitor's ``start`` (done by the first step)."""
+        if self._finished:
+            raise SimulationError("this simulation has finished; make a new Simulator to run again")
+        if not self._started:
+            self._started = True
+            for m in self.monitors:
+                m.start(self.net, self.state)
+
+    def finish(self) -> None:
+        """End the simulation: call each monitor's ``finish`` (once)."""
+        self.start()
+        if not self._finished:
+            self._finished = True
+            for m in self.monitors:
+                m.finish(self.net, self.state)
+
+    @property
+    def finished(self) -> bool:
+        return self._finished
+
+    # -- step by step ---------------------------------------------------------
+    @property
+    def time(self) -> Any:
+        """The current model time."""
+        return self.state.time
+
+    def enabled(self) -> list[BindingElement]:
+        """The binding elements that may occur next (see :meth:`cpn.Net.enabled`)."""
+        return self.net.enabled(self.state)
+
+    def enabling_time(self) -> Any:
+        """The model time of the next step, or ``None`` in a dead marking."""
+        return self.net.enabling_time(self.state)
+
+    def advance_time(self, to: Any = None) -> Any:
+        """Move the clock without firing: to the next enabling time, or to *to*
+        (which may not pass the next enabling time).  Returns the new time."""
+        t = self.net.enabling_time(self.state)
+        if to is None:
+            if t is None:
+                raise SimulationError(f"dead marking at model time {self.state.time}: no enabling time to advance to")
+            to = t
+        if to < self.state.time:
+            raise SimulationError(f"cannot move the clock back from {self.state.time} to {to}")
+        if t is not None and to > t:
+            raise SimulationError(f"cannot advance to {to}: a binding element is enabled at {t}")
+        if to != self.state.time:
+            self.state = self.state.replace(time=to)
+        return to
+
+    def fire(self, be: BindingElement) -> State:
+        """Fire the chosen binding element (checked: it must be enabled)."""
+        self.start()
+        self._check_open()
+        if be.transition is not self.net.transitions[be.transition.index]:
+            raise NotEnabledError(f"binding element {be!r} belongs to another net")
+        self.state = state = self.net.fire(self.state, be)
+        self.steps += 1
+        if self.log is not None:
+            self.log.append(LogEntry(self.steps, state.time, be))
+        for m in self._triggers[be.transition.index]:
+            m.step(self.net, be, state)
+        return state
+
+    def step(self) -> BindingElement | None:
+        """Fire one randomly chosen enabled binding element; ``None`` if dead."""
+        r = self.run(steps=1, finish=False)
+        return self._last if r.steps else None
+
+    def _check_open(self) -> None:
+        if self._finished:
+            raise SimulationError("this simulation has finished; make a new Simulator to run again")
+
+    # -- automatic -----------------------------------------------------------
+    def run(self, steps: int | None = None, until: Any = None, finish: bool = True) -> RunResult:
+        """Fire random binding elements until *steps* steps, model time
+        *until*, a breakpoint monitor or a dead marking (whichever first).
+
+        With ``until``, a step whose enabling time is after *until* does not
+        occur; the clock is then moved to *until* (nothing happens in
+        between).  ``finish=False`` keeps the simulation open (monitors are
+        not finished) so that ``run`` can be called again, e.g. in chunks.
+        Ctrl-C ends the run with ``reason="interrupted"``.
+        """
+        if steps is not None and (not isinstance(steps, int) or steps < 0):
+            raise SimulationError(f"steps must be a non-negative int, got {steps!r}")
+        self.start()
+        self._check_open()
+        try:
+            done, reason, bp = self._loop(steps, until)
+        except KeyboardInterrupt:
+            done, reason, bp = self._done, "interrupted", None
+        if finish:
+            self.finish()
+        return RunResult(done, self.steps, self.state.time, self.state, reason, bp)
+
+    # -- the enabling cache ---------------------------------------------------
+    # Per transition instance, the list of its enabled bindings in the current
+    # marking (timed: ``(binding, ready time)`` pairs).  After a step of t only
+    # the transition instances that read a place t writes are recomputed (the
+    # dependency matrix of the compiled net); the cache is keyed on the
+    # identity of the marking tuple, so any outside change of ``state`` makes
+    # it recompute everything.
+    def _refresh(self, marking: tuple) -> list[list]:
+        cache = [list(c.enum(marking)) for c in self.net._compiled]
+        self._cache, self._cache_marking = cache, marking
+        return cache
+
+    def _affected(self) -> list[tuple[int, ...]]:
+        trs = self.net.transitions
+        return [tuple(u.index for u in trs if u.reads & t.writes) for t in trs]
+
+    def _loop(self, steps: int | None, until: Any) -> tuple[int, str, str | None]:
+        net = self.net
+        comp = net._compiled
+        trs = net.transitions
+        groups = [g for _, g in net._groups]
+        rnd = self._rng.random
+        triggers = self._triggers
+        log = self.log
+        by_transition = self.policy == "transition"
+        timed = net.is_timed
+        affected = self._affected_cache
+        if affected is None:
+            affected = self._affected_cache = self._affected()
+        limit = -1 if steps is None else steps
+        self._done = done = 0
+        state = self.state
+        if until is not None and state.time > until:
+            return 0, "until", None
+        m = state.marking
+        cache = self._cache if self._cache_marking is m else self._refresh(m)
+        reason = "steps"
+        BE = BindingElement
+        while done != limit:
+            if timed:
+                now = state.time
+                t = None
+                for lst in cache:
+                    for _, rt in lst:
+                        if t is None or rt < t:
+                            t = rt
+                if t is None:
+                    reason = "dead"
+                    break
+                if t < now:
+                    t = now
+                if until is not None and t > until:
+                    if until > now:
+                        self.state = state = state.replace(time=until)
+                    reason = "until"
+                    break
+                for group in groups:
+                    cands = [(j, [b for b, rt in cache[j] if rt <= t]) for j in group if cache[j]]
+                    cands = [(j, c) for j, c in cands if c]
+                    if cands:
+                        break
+            else:
+                t = 0
+                cands = None
+                for group in groups:
+                    cands = [(j, cache[j]) for j in group if cache[j]]
+                    if cands:
+                        break
+                if not cands:
+                    reason = "dead"
+                    break
+            if by_transition or len(cands) == 1:
+                j, c = cands[int(rnd() * len(cands))]
+                b = c[int(rnd() * len(c))]
+            else:
+                r = int(rnd() * sum(len(c) for _, c in cands))
+                for j, c in cands:
+                    if r < len(c):
+                        b = c[r]
+                        break
+                    r -= len(c)
+            m = comp[j].apply(m, b, t)
+            for k in affected[j]:
+                cache[k] = list(comp[k].enum(m))
+            self._cache_marking = m
+            self.state = state = State(m, t)
+            be = BE(trs[j], b)
+            self.steps += 1
+            self._done = done = done + 1
+            self._last = be
+            if log is not None:
+                log.append(LogEntry(self.steps, t, be))
+            mons = triggers[j]
+            if mons:
+                hit = None
+                for mon in mons:
+                    if mon.step(net, be, state) and hit is None:
+                        hit = mon.name
+                if hit is not None:
+                    return done, "breakpoint", hit
+        return done, reason, None
