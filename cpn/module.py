@@ -309,6 +309,15 @@ class Module:
         """
         src_is_place = isinstance(source, Place) or (isinstance(source, str) and source in self._places)
         where = f"module {self.name}: arc {getattr(source, 'name', source)} -> {getattr(target, 'name', target)}"
+        tgt_is_place = isinstance(target, Place) or (isinstance(target, str) and target in self._places)
+        if not src_is_place and not tgt_is_place:
+            names = [n for n in (source, target) if isinstance(n, str)]
+            raise ModelError(
+                f"{where}: an arc joins a place and a transition, but module {self.name} has no place "
+                + " or ".join(repr(n) for n in names or [source, target])
+            )
+        if src_is_place and tgt_is_place:
+            raise ModelError(f"{where}: both ends are places; an arc joins a place and a transition")
         if inscription is None:
             inscription = ()
         term_list(inscription)  # validates early
