@@ -332,13 +332,16 @@ def compile_transition(
 
     # ------------------------------------------------------------------
     # enum (and, for untimed nets, the fused successor generator)
+    maybe_none: set[str] = set()  # hash variables that a helper may have invalidated
+
     def emit_sub_inline(d: str, h: str, val: str, k: int, depth: int) -> None:
         o = g.tmp("_o")
+        guard = f"if {h} is not None: " if h in maybe_none else ""
         g.emit(depth, f"{o} = {d}[{val}]")
-        g.emit(depth, f"if {h} is not None: {h} -= _hash(({val}, {o}))")
+        g.emit(depth, f"{guard}{h} -= _hash(({val}, {o}))")
         g.emit(depth, f"if {o} > {k}:")
         g.emit(depth + 1, f"{d}[{val}] = {o} - {k}")
-        g.emit(depth + 1, f"if {h} is not None: {h} += _hash(({val}, {o} - {k}))")
+        g.emit(depth + 1, f"{guard}{h} += _hash(({val}, {o} - {k}))")
         g.emit(depth, f"elif {o} == {k}: del {d}[{val}]")
         g.emit(depth, f"else: raise KeyError({val})")
 
@@ -346,9 +349,11 @@ def compile_transition(
         o = g.tmp("_o")
         g.emit(depth, f"{o} = {d}.get({val}, 0)")
         g.emit(depth, f"{d}[{val}] = {o} + {k}")
-        g.emit(depth, f"if {h} is not None:")
-        g.emit(depth + 1, f"if {o}: {h} -= _hash(({val}, {o}))")
-        g.emit(depth + 1, f"{h} += _hash(({val}, {o} + {k}))")
+        if h in maybe_none:
+            g.emit(depth, f"if {h} is not None:")
+            depth += 1
+        g.emit(depth, f"if {o}: {h} -= _hash(({val}, {o}))")
+        g.emit(depth, f"{h} += _hash(({val}, {o} + {k}))")
 
     touched = sorted(set(ins) | set(outs) | resets)
 
@@ -376,6 +381,10 @@ def compile_transition(
                 continue
             d = g.tmp("_d")
             h = g.tmp("_h")
+            if any(not isinstance(t, Pattern) for _, t in ins.get(pidx, ())) or any(
+                not isinstance(t, Pattern) for _, t, _ in outs.get(pidx, ())
+            ):
+                maybe_none.add(h)
             if pidx in resets:
                 g.emit(depth, f"{d} = {{}}")
                 g.emit(depth, f"{h} = 0")
@@ -440,7 +449,8 @@ def compile_transition(
                 g.emit(depth, f"L[{pidx}] = _TMS({d})")
             else:
                 m = g.tmp("_ms")
-                g.emit(depth, f"if {h} is None: {h} = _ihash({d})")
+                if h in maybe_none:
+                    g.emit(depth, f"if {h} is None: {h} = _ihash({d})")
                 g.emit(depth, f"{m} = _onew(_MSType); {m}._d = {d}; {m}._h = {h}; {m}._n = None")
                 g.emit(depth, f"L[{pidx}] = {m}")
 
@@ -452,7 +462,7 @@ def compile_transition(
         depth = 2
         input_places = sorted(ins)
         for pidx in input_places:
-            g.emit(depth, f"_d{pidx} = M[{pidx}]._d")
+            g.emit(depth, f"_P{pidx} = M[{pidx}]._d")
         for pidx, w in inhibitors:
             if w == 1:
                 g.emit(depth, f"if M[{pidx}]._d: return")
@@ -460,7 +470,7 @@ def compile_transition(
                 g.emit(depth, f"if M[{pidx}].size >= {w}: return")
         for pidx in input_places:
             if any(isinstance(t, Pattern) for _, t in ins[pidx]):
-                g.emit(depth, f"if not _d{pidx}: return")
+                g.emit(depth, f"if not _P{pidx}: return")
         if timed_net:
             g.emit(depth, "_rt = 0")
 
@@ -492,7 +502,7 @@ def compile_transition(
         def emit_check(pidx: int, depth: int, fail: str) -> None:
             terms = ins[pidx]
             timed = places[pidx].colour_set.timed
-            d = f"_d{pidx}"
+            d = f"_P{pidx}"
             if not timed and len(terms) == 1 and isinstance(terms[0][1], Pattern):
                 k, term = terms[0]
                 val = value_code(term)
@@ -553,13 +563,13 @@ def compile_transition(
             tok = g.tmp("_tok")
             timed = places[pidx].colour_set.timed
             alone = len(ins[pidx]) == 1
-            depth = open_loop(f"for {tok} in _d{pidx}:", depth)
+            depth = open_loop(f"for {tok} in _P{pidx}:", depth)
             fail = "continue"
             if alone and not timed and k > 1:
-                g.emit(depth, f"if _d{pidx}[{tok}] < {k}: continue")
+                g.emit(depth, f"if _P{pidx}[{tok}] < {k}: continue")
             if alone and timed:
                 ts = g.tmp()
-                g.emit(depth, f"{ts} = _d{pidx}[{tok}]")
+                g.emit(depth, f"{ts} = _P{pidx}[{tok}]")
                 if k > 1:
                     g.emit(depth, f"if len({ts}) < {k}: continue")
             match_code(pat, tok, bnd, depth, fail, places[pidx].colour_set)
