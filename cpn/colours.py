@@ -381,6 +381,11 @@ class IndexValue(int):
 
     __str__ = __repr__
 
+    def __reduce__(self) -> Any:
+        # The class is made per colour set at run time; it pickles as the plain
+        # int it equals (same hash), so states can travel between processes.
+        return (int, (int(self),))
+
 
 class _Index(ColourSet):
     __slots__ = ("lo", "hi", "label", "_type")
@@ -507,6 +512,10 @@ class Record(tuple):
 
     def asdict(self) -> dict[str, Any]:
         return dict(zip(type(self)._fields, self))
+
+    def __reduce__(self) -> Any:
+        # pickles as the plain tuple it equals (the record class is made at run time)
+        return (tuple, (tuple(self),))
 
 
 class _Record(ColourSet):
