@@ -388,7 +388,7 @@ class IndexValue(int):
 
 
 class _Index(ColourSet):
-    __slots__ = ("lo", "hi", "label", "_type")
+    __slots__ = ("lo", "hi", "label", "_type", "_succ", "_pred")
     kind = "index"
 
     def __init__(self, name: str, lo: int, hi: int, label: str, timed: bool) -> None:
@@ -397,6 +397,10 @@ class _Index(ColourSet):
             raise ColourError(f"index colour set {name}: bad range {lo!r}..{hi!r}")
         self.lo, self.hi, self.label = lo, hi, label
         self._type = type(f"{name}Value", (IndexValue,), {"__slots__": (), "_label": label})
+        values = [self._type(i) for i in range(lo, hi + 1)] if hi - lo < 1_000_000 else None
+        # successor / predecessor tables: one dict lookup in inscriptions' hot paths
+        self._succ = None if values is None else {v: values[(i + 1) % len(values)] for i, v in enumerate(values)}
+        self._pred = None if values is None else {v: values[i - 1] for i, v in enumerate(values)}
 
     def __call__(self, n: int) -> IndexValue:
         if not isinstance(n, int) or isinstance(n, bool) or not self.lo <= n <= self.hi:
@@ -421,10 +425,16 @@ class _Index(ColourSet):
         return int(value) - self.lo
 
     def succ(self, value: Any) -> IndexValue:
-        return self._type(self.lo + (self.ordinal(value) + 1) % (self.hi - self.lo + 1))
+        try:
+            return self._succ[value]  # type: ignore[index]
+        except (KeyError, TypeError):
+            return self._type(self.lo + (self.ordinal(value) + 1) % (self.hi - self.lo + 1))
 
     def pred(self, value: Any) -> IndexValue:
-        return self._type(self.lo + (self.ordinal(value) - 1) % (self.hi - self.lo + 1))
+        try:
+            return self._pred[value]  # type: ignore[index]
+        except (KeyError, TypeError):
+            return self._type(self.lo + (self.ordinal(value) - 1) % (self.hi - self.lo + 1))
 
     next = succ
     prev = pred

@@ -279,6 +279,27 @@ class Net:
             return state.time if self._enabled_untimed(state.marking) else None
         return self._enabled_timed(state)[0]
 
+    def enabled_at(self, state: State) -> tuple[Any, list[BindingElement]]:
+        """``(time, binding elements)``: what may occur next and at which model time.
+
+        For an untimed net the time is ``state.time``; in a dead marking the
+        result is ``(None, [])``.
+        """
+        if not self.is_timed:
+            bes = self._enabled_untimed(state.marking)
+            return (state.time if bes else None), bes
+        t, ready = self._enabled_timed(state)
+        return t, [be for be, _ in ready]
+
+    def occur(self, state: State, be: BindingElement, time: Any = None) -> State:
+        """The state after *be* occurs at *time* (default: ``state.time``), **unchecked**.
+
+        For simulators that took *be* from :meth:`enabled_at`; use :meth:`fire`
+        for a checked occurrence.
+        """
+        t = state.time if time is None else time
+        return State(self._compiled[be.transition.index].apply(state.marking, be.values, t), t)
+
     def is_enabled(self, state: State, be: BindingElement) -> bool:
         return be in self.enabled(state)
 

@@ -338,6 +338,8 @@ class Simulator:
         log = self.log
         by_transition = self.policy == "transition"
         timed = net.is_timed
+        # untimed, one priority, uniform over binding elements: no candidate lists
+        fast = not timed and not by_transition and len(groups) == 1
         affected = self._affected_cache
         if affected is None:
             affected = self._affected_cache = self._affected()
@@ -348,68 +350,95 @@ class Simulator:
             return 0, "until", None
         m = state.marking
         cache = self._cache if self._cache_marking is m else self._refresh(m)
-        reason = "steps"
+        reason, bp = "steps", None
         BE = BindingElement
-        while done != limit:
-            if timed:
-                now = state.time
-                t = None
-                for lst in cache:
-                    for _, rt in lst:
-                        if t is None or rt < t:
-                            t = rt
-                if t is None:
-                    reason = "dead"
-                    break
-                if t < now:
-                    t = now
-                if until is not None and t > until:
-                    if until > now:
-                        self.state = state = state.replace(time=until)
-                    reason = "until"
-                    break
-                for group in groups:
-                    cands = [(j, [b for b, rt in cache[j] if rt <= t]) for j in group if cache[j]]
-                    cands = [(j, c) for j, c in cands if c]
-                    if cands:
+        first = self.steps
+        be = None
+        ok = False
+        try:
+            while done != limit:
+                if timed:
+                    now = state.time
+                    t = None
+                    for lst in cache:
+                        for _, rt in lst:
+                            if t is None or rt < t:
+                                t = rt
+                    if t is None:
+                        reason = "dead"
                         break
-            else:
-                t = 0
-                cands = None
-                for group in groups:
-                    cands = [(j, cache[j]) for j in group if cache[j]]
-                    if cands:
+                    if t < now:
+                        t = now
+                    if until is not None and t > until:
+                        if until > now:
+                            state = state.replace(time=until)
+                        reason = "until"
                         break
-                if not cands:
-                    reason = "dead"
-                    break
-            if by_transition or len(cands) == 1:
-                j, c = cands[int(rnd() * len(cands))]
-                b = c[int(rnd() * len(c))]
-            else:
-                r = int(rnd() * sum(len(c) for _, c in cands))
-                for j, c in cands:
-                    if r < len(c):
-                        b = c[r]
+                    for group in groups:
+                        cands = [(j, [b for b, rt in cache[j] if rt <= t]) for j in group if cache[j]]
+                        cands = [(j, c) for j, c in cands if c]
+                        if cands:
+                            break
+                elif fast:
+                    t = 0
+                    total = 0
+                    for lst in cache:
+                        total += len(lst)
+                    if not total:
+                        reason = "dead"
                         break
-                    r -= len(c)
-            m = comp[j].apply(m, b, t)
-            for k in affected[j]:
-                cache[k] = list(comp[k].enum(m))
-            self._cache_marking = m
-            self.state = state = State(m, t)
-            be = BE(trs[j], b)
-            self.steps += 1
-            self._done = done = done + 1
-            self._last = be
-            if log is not None:
-                log.append(LogEntry(self.steps, t, be))
-            mons = triggers[j]
-            if mons:
-                hit = None
-                for mon in mons:
-                    if mon.step(net, be, state) and hit is None:
-                        hit = mon.name
-                if hit is not None:
-                    return done, "breakpoint", hit
-        return done, reason, None
+                    r = int(rnd() * total)
+                    j = 0
+                    for lst in cache:
+                        if r < len(lst):
+                            b = lst[r]
+                            break
+                        r -= len(lst)
+                        j += 1
+                else:
+                    t = 0
+                    cands = None
+                    for group in groups:
+                        cands = [(j, cache[j]) for j in group if cache[j]]
+                        if cands:
+                            break
+                    if not cands:
+                        reason = "dead"
+                        break
+                if not fast:
+                    if by_transition or len(cands) == 1:
+                        j, c = cands[int(rnd() * len(cands))]
+                        b = c[int(rnd() * len(c))]
+                    else:
+                        r = int(rnd() * sum(len(c) for _, c in cands))
+                        for j, c in cands:
+                            if r < len(c):
+                                b = c[r]
+                                break
+                            r -= len(c)
+                m = comp[j].apply(m, b, t)
+                for k in affected[j]:
+                    cache[k] = list(comp[k].enum(m))
+                state = State(m, t)
+                be = BE(trs[j], b)
+                done += 1
+                if log is not None:
+                    log.append(LogEntry(first + done, t, be))
+                mons = triggers[j]
+                if mons:
+                    hit = None
+                    for mon in mons:
+                        if mon.step(net, be, state) and hit is None:
+                            hit = mon.name
+                    if hit is not None:
+                        reason, bp = "breakpoint", hit
+                        break
+            ok = True
+        finally:
+            self.state = state
+            self.steps = first + done
+            self._done = done
+            if be is not None:
+                self._last = be
+            self._cache_marking = state.marking if ok else None
+        return done, reason, bp

@@ -39,7 +39,7 @@ pages.
 ...   <variabledecl id="x" name="x"><usersort declaration="C"/></variabledecl>
 ... </declarations></structure></declaration></net></pnml>''')
 >>> net.enabled(net.initial_state)
-[(n't 1, <x="green">), (n't 1, <x="red">)]
+[(n't 1, <x=red>), (n't 1, <x=green>)]
 """
 
 from __future__ import annotations

@@ -37,7 +37,6 @@ from typing import Any
 from ..colours import ColourSet
 from ..inscriptions import Const, Copies, Sum, Tuple, Var
 from ..multiset import MultiSet
-from .errors import PNMLError
 
 __all__ = [
     "Term",

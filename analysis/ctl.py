@@ -1,0 +1,865 @@
+"""CTL model checking over a state space, with ASK-CTL's semantics.
+
+Formulas (see :mod:`analysis.ctl_syntax` and ``docs/ctl.md``) are evaluated
+over the nodes and arcs of a :class:`~analysis.statespace.StateSpace`.  Every
+operator is one linear pass over the compact arc arrays (backward breadth-first
+search for ``EU``/``EF``, counting for ``AU``/``AF``, pruning for ``EG``): no
+recursion over the graph, ``O(nodes + arcs)`` per subformula.
+
+**Paths are maximal** (as in ASK-CTL, Christensen & Mortensen, *Design/CPN
+ASK-CTL Manual*): a path either goes on forever or ends in a dead marking.
+So in a dead marking ``EX f`` is false, ``AX f`` is true (``FORALL_NEXT`` is
+``NOT EXIST_NEXT NOT``), ``AF f`` and ``A[g U f]`` hold only if ``f`` holds
+there, and ``EG f`` holds exactly when ``f`` holds there (the one-node path is
+maximal).  In a Partial space the nodes that were not expanded have no arcs
+and are treated like dead ends for the temporal operators (``dead`` itself is
+true only of expanded nodes without arcs); the result says ``partial=True``.
+
+>>> import cpn
+>>> from analysis.statespace import state_space
+>>> top = cpn.Module("M")
+>>> a = top.place("A", cpn.UNIT, init=[()]); b = top.place("B", cpn.UNIT)
+>>> t = top.transition("T")
+>>> _ = top.arc(a, t, None); _ = top.arc(t, b, None)
+>>> ss = state_space(cpn.Net(top))
+>>> r = check(ss, "AG not dead")
+>>> r.holds, r.kind, r.nodes, r.path
+(False, 'counterexample', [1, 2], [(M'T 1, <>)])
+>>> check(ss, 'EF marked("B") and AF dead').holds
+True
+>>> check(ss, AX(FALSE), node=2).holds   # a dead marking: AX is vacuously true
+True
+>>> check(ss, 'EF marked("C")')
+Traceback (most recent call last):
+...
+analysis.ctl_syntax.CTLNameError: CTL formula EF marked("C"): net M has no place 'C' (place instances: M'A 1, M'B 1)
+"""
+
+from __future__ import annotations
+
+import difflib
+import inspect
+import weakref
+from collections import deque
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from cpn import BindingElement, State
+
+from .ctl_syntax import (
+    AF,
+    AG,
+    AND,
+    AU,
+    AX,
+    EF,
+    EG,
+    EU,
+    EX,
+    FALSE,
+    IMPLIES,
+    NOT,
+    OR,
+    TRUE,
+    And,
+    ArcAnd,
+    ArcFormula,
+    ArcNot,
+    ArcOr,
+    ArcPredicate,
+    ArcTrue,
+    Arith,
+    Compare,
+    Const,
+    Count,
+    CTLError,
+    CTLNameError,
+    CTLSyntaxError,
+    Dead,
+    Enabled,
+    Formula,
+    Implies,
+    Initial,
+    Lit,
+    Marked,
+    Named,
+    Not,
+    Occurs,
+    Or,
+    Predicate,
+    Tokens,
+    arc_pred,
+    as_formula,
+    count,
+    dead,
+    enabled,
+    initial,
+    marked,
+    occurs,
+    parse,
+    pred,
+    tokens,
+)
+
+__all__ = [
+    "check",
+    "satisfying",
+    "CTLResult",
+    "ModelChecker",
+    "parse",
+    "AG",
+    "EF",
+    "AF",
+    "EG",
+    "EX",
+    "AX",
+    "EU",
+    "AU",
+    "NOT",
+    "AND",
+    "OR",
+    "IMPLIES",
+    "TRUE",
+    "FALSE",
+    "dead",
+    "initial",
+    "marked",
+    "enabled",
+    "tokens",
+    "count",
+    "pred",
+    "occurs",
+    "arc_pred",
+    "Formula",
+    "ArcFormula",
+    "CTLError",
+    "CTLSyntaxError",
+    "CTLNameError",
+]
+
+
+# --------------------------------------------------------------------------- the graph
+class _Graph:
+    """Compact arrays of a state space, 1-based nodes (index 0 unused)."""
+
+    def __init__(self, ss: Any) -> None:
+        self.ss = ss
+        n = self.n = ss.num_nodes
+        if hasattr(ss, "arc_sources"):
+            src = np.asarray(ss.arc_sources(), dtype=np.int64)
+            dst = np.asarray(ss.arc_targets(), dtype=np.int64)
+            eids = np.asarray(ss.arc_element_ids(), dtype=np.int64)
+            elements = list(ss.elements)
+        else:  # any object with the documented StateSpace API
+            triples = [ss.arc(a) for a in range(1, ss.num_arcs + 1)]
+            src = np.array([t[0] for t in triples], dtype=np.int64)
+            dst = np.array([t[1] for t in triples], dtype=np.int64)
+            ids: dict[Any, int] = {}
+            elements = []
+            eid = []
+            for t in triples:
+                k = ids.get(t[2])
+                if k is None:
+                    k = ids[t[2]] = len(elements)
+                    elements.append(t[2])
+                eid.append(k)
+            eids = np.array(eid, dtype=np.int64)
+        self.src, self.dst, self.eids, self.elements = src, dst, eids, elements
+        self.m = len(src)
+        self.outdeg = np.bincount(src, minlength=n + 1)[: n + 1] if self.m else np.zeros(n + 1, dtype=np.int64)
+        order = np.argsort(src, kind="stable")
+        self.out_order = order.tolist()
+        self.out_starts = np.searchsorted(src[order], np.arange(n + 2)).tolist()
+        iorder = np.argsort(dst, kind="stable")
+        self.in_order = iorder.tolist()
+        self.in_starts = np.searchsorted(dst[iorder], np.arange(n + 2)).tolist()
+        self.src_l = src.tolist()
+        self.dst_l = dst.tolist()
+        if hasattr(ss, "is_expanded"):
+            exp = np.zeros(n + 1, dtype=bool)
+            k = getattr(ss, "num_expanded", None)
+            if k is not None:
+                exp[1 : k + 1] = True
+            else:
+                exp[1:] = [ss.is_expanded(i) for i in range(1, n + 1)]
+        else:
+            exp = np.ones(n + 1, dtype=bool)
+            exp[0] = False
+        self.expanded = exp
+        self.partial = getattr(ss, "status", "Full") != "Full"
+        self.trans = np.array([be.transition.index for be in elements], dtype=np.int64)[eids] if self.m else \
+            np.zeros(0, dtype=np.int64)
+        self.atoms: dict[Any, np.ndarray] = {}
+
+    def out(self, v: int) -> list[int]:
+        return self.out_order[self.out_starts[v]:self.out_starts[v + 1]]
+
+    def inc(self, v: int) -> list[int]:
+        return self.in_order[self.in_starts[v]:self.in_starts[v + 1]]
+
+    def nodes_array(self) -> np.ndarray:
+        return np.zeros(self.n + 1, dtype=bool)
+
+
+_GRAPHS: "weakref.WeakKeyDictionary[Any, _Graph]" = weakref.WeakKeyDictionary()
+
+
+def _graph(ss: Any) -> _Graph:
+    try:
+        g = _GRAPHS.get(ss)
+    except TypeError:
+        return _Graph(ss)
+    if g is None or g.n != ss.num_nodes or g.m != ss.num_arcs:
+        g = _Graph(ss)
+        try:
+            _GRAPHS[ss] = g
+        except TypeError:  # pragma: no cover - not weak-referenceable
+            pass
+    return g
+
+
+# --------------------------------------------------------------------------- results
+@dataclass
+class CTLResult:
+    """The answer to one CTL query.
+
+    Attributes
+    ----------
+    formula : Formula
+    holds : bool
+        Whether the formula holds in ``node`` (``bool(result)`` is the same).
+    node : int
+        The node checked (1, the initial marking, by default).
+    kind : str or None
+        ``"witness"`` (a path showing why it holds), ``"counterexample"``
+        (a path showing why it fails) or ``None`` when no single path explains
+        the answer (e.g. ``AG p`` holding).
+    nodes : list[int]
+        The nodes of the path, starting at ``node``.
+    path : list[BindingElement]
+        The binding elements of the path: firing them one by one with
+        ``net.fire`` from ``ss.state(node)`` visits ``nodes`` (see :meth:`replay`).
+    loop : int or None
+        For a lasso (an infinite path): the index in ``nodes`` where the cycle
+        starts; the last node equals ``nodes[loop]``.
+    partial : bool
+        The state space was Partial: the answer is about the explored part only.
+    """
+
+    formula: Formula
+    holds: bool
+    node: int = 1
+    kind: str | None = None
+    nodes: list[int] = field(default_factory=list)
+    path: list[BindingElement] = field(default_factory=list)
+    loop: int | None = None
+    partial: bool = False
+    _sat: Any = field(default=None, repr=False, compare=False)
+    _ss: Any = field(default=None, repr=False, compare=False)
+
+    def __bool__(self) -> bool:
+        return self.holds
+
+    @property
+    def satisfying_nodes(self) -> list[int]:
+        """All nodes in which the formula holds."""
+        return [int(i) for i in np.flatnonzero(self._sat)] if self._sat is not None else []
+
+    def holds_at(self, n: int) -> bool:
+        """Whether the formula holds in node *n*."""
+        return bool(self._sat[n])
+
+    @property
+    def prefix(self) -> list[BindingElement]:
+        """For a lasso, the binding elements before the cycle (else the whole path)."""
+        return self.path if self.loop is None else self.path[: self.loop]
+
+    @property
+    def cycle(self) -> list[BindingElement]:
+        """For a lasso, the binding elements of the cycle (else empty)."""
+        return [] if self.loop is None else self.path[self.loop:]
+
+    def replay(self, net: Any = None) -> list[State]:
+        """Fire :attr:`path` with ``net.fire`` from the state of :attr:`node`; the
+        states visited (condensed like the space when it is condensed)."""
+        ss = self._ss
+        net = net if net is not None else ss.net
+        s = ss.state(self.node)
+        out = [s]
+        cond = getattr(ss, "condensed", False)
+        for be in self.path:
+            s = net.fire(s, be)
+            if cond:
+                s = net.condense(s)
+            out.append(s)
+        return out
+
+    def describe(self) -> str:
+        """A text account: the answer and the path, one binding element a line."""
+        head = f"{self.formula.pretty()}: {'true' if self.holds else 'false'}"
+        if self.node != 1:
+            head += f" in node {self.node}"
+        if self.partial:
+            head += " (Partial state space: explored part only)"
+        lines = [head]
+        if self.kind:
+            fmt = self._ss.net.format_binding if self._ss is not None else repr
+            what = "Witness" if self.kind == "witness" else "Counterexample"
+            shape = "lasso" if self.loop is not None else "path"
+            lines.append(f"{what} ({shape} of {len(self.path)} steps):")
+            lines.append(f"  node {self.nodes[0]}")
+            for i, be in enumerate(self.path):
+                mark = "   <- cycle starts" if self.loop is not None and i == self.loop else ""
+                lines.append(f"  {fmt(be)} -> node {self.nodes[i + 1]}{mark}")
+            if self.loop is not None:
+                lines.append(f"  (back to node {self.nodes[self.loop]}, repeats forever)")
+            elif self.nodes and self._ss is not None and self._ss.out_degree(self.nodes[-1]) == 0:
+                lines.append(f"  (node {self.nodes[-1]} is a dead marking: the path ends)")
+        return "\n".join(lines)
+
+    def __str__(self) -> str:
+        return self.describe()
+
+
+@dataclass
+class _Evidence:
+    arcs: list[int]  # 0-based arc positions
+    loop: int | None = None  # index into the node sequence
+
+
+# --------------------------------------------------------------------------- checker
+class ModelChecker:
+    """Evaluates formulas over one state space.
+
+    Graph arrays and atomic propositions are cached per state space, so
+    checking many formulas is cheap.  ``predicates`` gives the meaning of
+    identifiers used in formula texts (``"AG safe"``): each value is a
+    formula, a formula text, or a node predicate callable.
+    """
+
+    def __init__(self, ss: Any, predicates: Mapping[str, Any] | None = None) -> None:
+        self.ss = ss
+        self.net = ss.net
+        self.g = _graph(ss)
+        self.predicates = dict(predicates or {})
+        self._memo: dict[Any, np.ndarray] = {}
+        self._next: dict[Any, list[int]] = {}  # EU: per node the arc to follow towards the goal
+        self._resolving: set[str] = set()
+        self._context: Any = None
+
+    # public -----------------------------------------------------------------
+    def check(self, formula: Any, node: int = 1) -> CTLResult:
+        f = as_formula(formula)
+        self._context = f
+        g = self.g
+        if not (isinstance(node, int) and 1 <= node <= g.n):
+            raise CTLError(f"no node {node!r} in this state space; nodes are 1..{g.n}")
+        sat = self.sat(f)
+        holds = bool(sat[node])
+        ev = self.explain(f, node, holds)
+        res = CTLResult(f, holds, node, partial=g.partial, _sat=sat, _ss=self.ss)
+        if ev is not None:
+            res.kind = "witness" if holds else "counterexample"
+            nodes = [node]
+            for a in ev.arcs:
+                nodes.append(g.dst_l[a])
+            res.nodes = nodes
+            els = g.elements
+            eids = g.eids
+            res.path = [els[int(eids[a])] for a in ev.arcs]
+            res.loop = ev.loop
+        else:
+            res.nodes = [node]
+        return res
+
+    def sat(self, f: Formula) -> np.ndarray:
+        """Boolean array indexed by node (index 0 unused): where *f* holds."""
+        try:
+            key: Any = f
+            hit = self._memo.get(key)
+        except TypeError:  # unhashable literal inside
+            key = id(f)
+            hit = self._memo.get(key)
+        if hit is not None:
+            return hit
+        r = self._eval(f)
+        r[0] = False
+        r.flags.writeable = False
+        self._memo[key] = r
+        return r
+
+    # evaluation ----------------------------------------------------------------
+    def _eval(self, f: Formula) -> np.ndarray:
+        g = self.g
+        if isinstance(f, Const):
+            r = np.full(g.n + 1, f.value, dtype=bool)
+            return r
+        if isinstance(f, Not):
+            return ~self.sat(f.sub)
+        if isinstance(f, And):
+            return self.sat(f.left) & self.sat(f.right)
+        if isinstance(f, Or):
+            return self.sat(f.left) | self.sat(f.right)
+        if isinstance(f, Implies):
+            return ~self.sat(f.left) | self.sat(f.right)
+        if isinstance(f, EX):
+            ok = self.sat(f.sub)[g.dst] & self._arcs_sat(f.via)
+            r = g.nodes_array()
+            r[g.src[ok]] = True
+            return r
+        if isinstance(f, AX):
+            bad = ~self.sat(f.sub)[g.dst] & self._arcs_sat(f.via)
+            r = np.ones(g.n + 1, dtype=bool)
+            r[g.src[bad]] = False
+            return r
+        if isinstance(f, EF):
+            return self._eu(TRUE, f.sub).copy()
+        if isinstance(f, EU):
+            return self._eu(f.left, f.right).copy()
+        if isinstance(f, AG):
+            return ~self._eu(TRUE, Not(f.sub))
+        if isinstance(f, AF):
+            return self._au(TRUE, f.sub)
+        if isinstance(f, AU):
+            return self._au(f.left, f.right)
+        if isinstance(f, EG):
+            return self._eg(f.sub).copy()
+        return self._atom(f).copy()
+
+    def _eu(self, a: Formula, b: Formula) -> np.ndarray:
+        """E[a U b] by backward breadth-first search from the b-nodes; records
+        for each node the arc that starts a shortest path to a b-node."""
+        key = ("EU", a, b)
+        hit = self._memo.get(key)
+        if hit is not None:
+            return hit
+        g = self.g
+        sa = self.sat(a).tolist()
+        res = self.sat(b).tolist()
+        nxt = [-1] * (g.n + 1)
+        queue = deque(i for i in range(1, g.n + 1) if res[i])
+        src, in_order, in_starts = g.src_l, g.in_order, g.in_starts
+        while queue:
+            v = queue.popleft()
+            for pos in in_order[in_starts[v]:in_starts[v + 1]]:
+                u = src[pos]
+                if not res[u] and sa[u]:
+                    res[u] = True
+                    nxt[u] = pos
+                    queue.append(u)
+        r = np.array(res, dtype=bool)
+        r[0] = False
+        r.flags.writeable = False
+        self._memo[key] = r
+        self._next[key] = nxt
+        return r
+
+    def _au(self, a: Formula, b: Formula) -> np.ndarray:
+        """A[a U b] on maximal paths: a node holds if b does, or if a does, it has
+        a successor and every arc leads to a node that holds (counting arcs)."""
+        g = self.g
+        sa = self.sat(a).tolist()
+        res = self.sat(b).tolist()
+        outdeg = g.outdeg.tolist()
+        left = list(outdeg)
+        queue = deque(i for i in range(1, g.n + 1) if res[i])
+        src, in_order, in_starts = g.src_l, g.in_order, g.in_starts
+        while queue:
+            v = queue.popleft()
+            for pos in in_order[in_starts[v]:in_starts[v + 1]]:
+                u = src[pos]
+                if res[u]:
+                    continue
+                left[u] -= 1
+                if left[u] == 0 and sa[u] and outdeg[u] > 0:
+                    res[u] = True
+                    queue.append(u)
+        return np.array(res, dtype=bool)
+
+    def _eg(self, a: Formula) -> np.ndarray:
+        """EG a on maximal paths: the greatest set of a-nodes each of which is a
+        dead end or has an arc into the set (prune nodes that lose all such arcs)."""
+        key = ("EG", a)
+        hit = self._memo.get(key)
+        if hit is not None:
+            return hit
+        g = self.g
+        alive_np = self.sat(a).copy()
+        if g.m:
+            inside = np.bincount(g.src[alive_np[g.dst]], minlength=g.n + 1)[: g.n + 1]
+        else:
+            inside = np.zeros(g.n + 1, dtype=np.int64)
+        alive = alive_np.tolist()
+        left = inside.tolist()
+        outdeg = g.outdeg.tolist()
+        queue = deque(i for i in range(1, g.n + 1) if alive[i] and left[i] == 0 and outdeg[i] > 0)
+        for i in queue:
+            alive[i] = False
+        src, in_order, in_starts = g.src_l, g.in_order, g.in_starts
+        while queue:
+            v = queue.popleft()
+            for pos in in_order[in_starts[v]:in_starts[v + 1]]:
+                u = src[pos]
+                if alive[u]:
+                    left[u] -= 1
+                    if left[u] == 0:
+                        alive[u] = False
+                        queue.append(u)
+        r = np.array(alive, dtype=bool)
+        r.flags.writeable = False
+        self._memo[key] = r
+        return r
+
+    # atoms ------------------------------------------------------------------------
+    def _atom(self, f: Formula) -> np.ndarray:
+        g = self.g
+        if isinstance(f, Dead):
+            return (g.outdeg == 0) & g.expanded
+        if isinstance(f, Initial):
+            r = g.nodes_array()
+            if g.n:
+                r[1] = True
+            return r
+        if isinstance(f, Marked):
+            return self._tokens(self._place(f.place, f)) > 0
+        if isinstance(f, Enabled):
+            ts = self._transitions(f.transition, f)
+            r = g.nodes_array()
+            r[g.src[np.isin(g.trans, ts)]] = True
+            return r
+        if isinstance(f, Compare):
+            left, right = self._int(f.left, f), self._int(f.right, f)
+            op = f.op
+            if op == "=":
+                return left == right
+            if op == "!=":
+                return left != right
+            if op == "<":
+                return left < right
+            if op == "<=":
+                return left <= right
+            if op == ">":
+                return left > right
+            return left >= right
+        if isinstance(f, Predicate):
+            return self._node_predicate(f.fn, f.text())
+        if isinstance(f, Named):
+            return self._named(f)
+        raise CTLError(f"cannot evaluate {f!r} of type {type(f).__name__} as a CTL formula")
+
+    def _named(self, f: Named) -> np.ndarray:
+        if f.name not in self.predicates:
+            near = difflib.get_close_matches(f.name, list(self.predicates), n=5, cutoff=0.5)
+            hint = f"; did you mean {', '.join(near)}?" if near else ""
+            known = ", ".join(sorted(self.predicates)) or "none given"
+            raise CTLNameError(
+                f"unknown predicate {f.name!r} in a CTL formula{hint} (pass predicates={{{f.name!r}: ...}} to "
+                f"check; known predicates: {known}; built-ins: dead, initial, marked, enabled, tokens, count, occurs)"
+            )
+        if f.name in self._resolving:
+            raise CTLError(f"predicate {f.name!r} is defined in terms of itself")
+        self._resolving.add(f.name)
+        try:
+            return self.sat(as_formula(self.predicates[f.name])).copy()
+        finally:
+            self._resolving.discard(f.name)
+
+    def _node_predicate(self, fn: Callable, name: str) -> np.ndarray:
+        g = self.g
+        ss = self.ss
+        two = _arity(fn) >= 2
+        r = g.nodes_array()
+        try:
+            if two:
+                for n in range(1, g.n + 1):
+                    r[n] = bool(fn(ss, n))
+            else:
+                for n in range(1, g.n + 1):
+                    r[n] = bool(fn(ss.state(n)))
+        except CTLError:
+            raise
+        except Exception as e:
+            raise CTLError(f"node predicate {name} failed in node {n}: {type(e).__name__}: {e}") from e
+        return r
+
+    def _int(self, e: Any, f: Formula) -> np.ndarray:
+        if isinstance(e, Lit):
+            return np.full(self.g.n + 1, e.value, dtype=np.int64)
+        if isinstance(e, Tokens):
+            return self._tokens(self._place(e.place, f))
+        if isinstance(e, Count):
+            i = self._place(e.place, f)
+            key = ("count", i, e.value)
+            try:
+                hit = self.g.atoms.get(key)
+            except TypeError:
+                key, hit = None, None
+            if hit is None:
+                ss = self.ss
+                v = e.value
+                hit = np.zeros(self.g.n + 1, dtype=np.int64)
+                hit[1:] = [ss.state(n).marking[i].count(v) for n in range(1, self.g.n + 1)]
+                if key is not None:
+                    self.g.atoms[key] = hit
+            return hit
+        if isinstance(e, Arith):
+            lft, rgt = self._int(e.left, f), self._int(e.right, f)
+            return lft + rgt if e.op == "+" else lft - rgt
+        raise CTLError(f"cannot evaluate {e!r} as an integer expression")
+
+    def _tokens(self, i: int) -> np.ndarray:
+        key = ("tokens", i)
+        hit = self.g.atoms.get(key)
+        if hit is None:
+            ss = self.ss
+            hit = np.zeros(self.g.n + 1, dtype=np.int64)
+            hit[1:] = [len(ss.state(n).marking[i]) for n in range(1, self.g.n + 1)]
+            self.g.atoms[key] = hit
+        return hit
+
+    def _arcs_sat(self, a: ArcFormula | None) -> np.ndarray:
+        g = self.g
+        if a is None or isinstance(a, ArcTrue):
+            return np.ones(g.m, dtype=bool)
+        if isinstance(a, ArcNot):
+            return ~self._arcs_sat(a.sub)
+        if isinstance(a, ArcAnd):
+            return self._arcs_sat(a.left) & self._arcs_sat(a.right)
+        if isinstance(a, ArcOr):
+            return self._arcs_sat(a.left) | self._arcs_sat(a.right)
+        if isinstance(a, Occurs):
+            ts = self._transitions(a.transition, a)
+            mask = np.isin(g.trans, ts)
+            if a.binding:
+                for t in ts:
+                    var_names = self.net.transitions[t].variables
+                    unknown = [k for k, _ in a.binding if k not in var_names]
+                    if unknown:
+                        raise CTLNameError(
+                            f"CTL formula {_text(self._context or a)}: transition {self.net.transitions[t].name} has no "
+                            f"variable {unknown[0]!r}; its variables are {list(var_names)}"
+                        )
+                want = dict(a.binding)
+                per_el = np.array([
+                    be.transition.index in ts and all(be.binding.get(k) == v for k, v in want.items())
+                    for be in g.elements
+                ], dtype=bool)
+                mask &= per_el[g.eids] if g.m else mask
+            return mask
+        if isinstance(a, ArcPredicate):
+            fn = a.fn
+            name = a.text()
+            try:
+                if _arity(fn) >= 2:
+                    return np.array([bool(fn(self.ss, p + 1)) for p in range(g.m)], dtype=bool)
+                per_el = np.array([bool(fn(be)) for be in g.elements], dtype=bool)
+            except CTLError:
+                raise
+            except Exception as e:
+                raise CTLError(f"arc predicate {name} failed: {type(e).__name__}: {e}") from e
+            return per_el[g.eids] if g.m else np.zeros(0, dtype=bool)
+        raise CTLError(f"cannot evaluate {a!r} of type {type(a).__name__} as an arc formula")
+
+    # names -------------------------------------------------------------------------
+    def _place(self, name: str, f: Any) -> int:
+        net = self.net
+        try:
+            return net.place_index(name)
+        except KeyError as e:
+            if "ambiguous" in str(e):
+                raise CTLNameError(f"CTL formula {_text(self._context or f)}: {e}") from None
+            cands: list[str] = []
+            for p in net.places:
+                cands.append(p.name)
+                cands.extend(m for m in p.members if m != p.name)
+            near = difflib.get_close_matches(name, cands, n=5, cutoff=0.4)
+            if not near:
+                bare = {c.split("'", 1)[-1].rsplit(" ", 1)[0]: c for c in cands}
+                near = [bare[b] for b in difflib.get_close_matches(name, list(bare), n=5, cutoff=0.4)]
+            hint = f"; did you mean: {', '.join(_dq(x) for x in near)}?" if near else ""
+            shown = ", ".join(p.name for p in net.places[:20]) + (" ..." if len(net.places) > 20 else "")
+            raise CTLNameError(
+                f"CTL formula {_text(self._context or f)}: net {net.name} has no place {name!r}{hint} (place instances: {shown})"
+            ) from None
+
+    def _transitions(self, name: str, f: Any) -> list[int]:
+        net = self.net
+        out = [t.index for t in net.transitions
+               if name in (t.name, t.label, t.label.split("'", 1)[-1])]
+        if out:
+            return out
+        try:
+            return [net.transition(name).index]
+        except KeyError:
+            pass
+        cands = [t.name for t in net.transitions]
+        near = difflib.get_close_matches(name, cands, n=5, cutoff=0.4)
+        if not near:
+            bare = {c.split("'", 1)[-1].rsplit(" ", 1)[0]: c for c in cands}
+            near = [bare[b] for b in difflib.get_close_matches(name, list(bare), n=5, cutoff=0.4)]
+        hint = f"; did you mean: {', '.join(_dq(x) for x in near)}?" if near else ""
+        shown = ", ".join(cands[:20]) + (" ..." if len(cands) > 20 else "")
+        raise CTLNameError(
+            f"CTL formula {_text(self._context or f)}: net {net.name} has no transition {name!r}{hint} (transition instances: {shown})"
+        )
+
+    # explanations ------------------------------------------------------------------
+    def explain(self, f: Formula, v: int, want: bool) -> _Evidence | None:
+        """A path from node *v* showing that *f* evaluates to *want* there, or
+        ``None`` when no single path does (universal claims, atoms)."""
+        g = self.g
+        if isinstance(f, Not):
+            return self.explain(f.sub, v, not want)
+        if isinstance(f, (And, Or)):
+            if want == isinstance(f, Or):  # one side decides: explain it
+                for sub in (f.left, f.right):
+                    if bool(self.sat(sub)[v]) == want:
+                        return self.explain(sub, v, want)
+                return None  # pragma: no cover - guaranteed by the evaluation
+            # both sides matter: a path explains it only when one side needs none
+            left, right = self.explain(f.left, v, want), self.explain(f.right, v, want)
+            if left is not None and right is not None:
+                return None
+            return left if left is not None else right
+        if isinstance(f, Implies):
+            if want:
+                if self.sat(f.right)[v]:
+                    return self.explain(f.right, v, True)
+                return self.explain(f.left, v, False)
+            return self.explain(f.right, v, False)
+        if isinstance(f, (EX, AX)):
+            if want != isinstance(f, EX):
+                return None
+            sub = self.sat(f.sub)
+            via = self._arcs_sat(f.via)
+            for pos in g.out(v):
+                if via[pos] and bool(sub[g.dst_l[pos]]) == want:
+                    return self._then([pos], f.sub, want)
+            return None  # pragma: no cover - guaranteed by the evaluation
+        if isinstance(f, (EF, EU)) and want:
+            a, b = (TRUE, f.sub) if isinstance(f, EF) else (f.left, f.right)
+            return self._towards(("EU", a, b), v, b, True)
+        if isinstance(f, AG) and not want:
+            return self._towards(("EU", TRUE, Not(f.sub)), v, f.sub, False)
+        if isinstance(f, EG) and want:
+            return self._lasso(self._eg(f.sub), v)
+        if isinstance(f, AF) and not want:
+            return self._lasso(self._eg(Not(f.sub)), v)
+        if isinstance(f, AU) and not want:
+            nb = Not(f.right)
+            bad = And(Not(f.left), nb)
+            if self._eu(nb, bad)[v]:
+                return self._towards(("EU", nb, bad), v, bad, True)
+            return self._lasso(self._eg(nb), v)
+        return None
+
+    def _then(self, arcs: list[int], sub: Formula, want: bool) -> _Evidence:
+        end = self.g.dst_l[arcs[-1]] if arcs else None
+        rest = self.explain(sub, end, want) if end is not None else None
+        if rest is None:
+            return _Evidence(arcs)
+        loop = None if rest.loop is None else rest.loop + len(arcs)
+        return _Evidence(arcs + rest.arcs, loop)
+
+    def _towards(self, key: tuple, v: int, goal: Formula, want: bool) -> _Evidence:
+        self._eu(key[1], key[2])
+        nxt = self._next[key]
+        arcs = []
+        dst = self.g.dst_l
+        while nxt[v] >= 0:
+            arcs.append(nxt[v])
+            v = dst[nxt[v]]
+        rest = self.explain(goal, v, want)
+        if rest is None:
+            return _Evidence(arcs)
+        return _Evidence(arcs + rest.arcs, None if rest.loop is None else rest.loop + len(arcs))
+
+    def _lasso(self, alive: np.ndarray, v: int) -> _Evidence:
+        """A maximal path from *v* inside *alive*: to a dead end, or a lasso."""
+        g = self.g
+        on_path: dict[int, int] = {v: 0}
+        arcs: list[int] = []
+        dst = g.dst_l
+        while True:
+            choice = -1
+            closing = -1
+            ending = -1
+            for pos in g.out(v):
+                w = dst[pos]
+                if not alive[w]:
+                    continue
+                if w in on_path:
+                    closing = pos
+                    break
+                if ending < 0 and g.outdeg[w] == 0:
+                    ending = pos
+                if choice < 0:
+                    choice = pos
+            if closing >= 0:
+                arcs.append(closing)
+                return _Evidence(arcs, on_path[dst[closing]])
+            if ending >= 0:
+                arcs.append(ending)
+                return _Evidence(arcs)
+            if choice < 0:  # v is a dead end (maximal finite path)
+                return _Evidence(arcs)
+            arcs.append(choice)
+            v = dst[choice]
+            on_path[v] = len(arcs)
+
+
+def _text(f: Any) -> str:
+    if hasattr(f, "pretty"):
+        return f.pretty()
+    return f.text() if hasattr(f, "text") else repr(f)
+
+
+
+def _dq(s: str) -> str:
+    return '"' + s + '"'
+
+
+def _arity(fn: Callable) -> int:
+    try:
+        sig = inspect.signature(fn)
+    except (TypeError, ValueError):
+        return 1
+    return sum(1 for p in sig.parameters.values()
+               if p.default is p.empty and p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD))
+
+
+# --------------------------------------------------------------------------- entry points
+def check(ss: Any, formula: Any, predicates: Mapping[str, Any] | None = None, node: int = 1) -> CTLResult:
+    """Check a CTL formula in a node (the initial marking by default).
+
+    Parameters
+    ----------
+    ss : StateSpace
+    formula : Formula, str or callable
+        A formula object, a formula text (``docs/ctl.md``) or a node predicate.
+    predicates : mapping, optional
+        Meanings of identifiers used in the text (formula, text or callable).
+    node : int
+        The node to check in.
+
+    Returns
+    -------
+    CTLResult
+        ``holds`` and, where one path explains the answer, a witness or
+        counterexample path replayable with ``net.fire``.
+    """
+    if isinstance(formula, str):
+        formula = parse(formula)
+    return ModelChecker(ss, predicates).check(formula, node)
+
+
+def satisfying(ss: Any, formula: Any, predicates: Mapping[str, Any] | None = None) -> list[int]:
+    """The nodes in which *formula* holds (ASK-CTL's ``eval_node`` over every node)."""
+    if isinstance(formula, str):
+        formula = parse(formula)
+    sat = ModelChecker(ss, predicates).sat(as_formula(formula))
+    return [int(i) for i in np.flatnonzero(sat)]
+

@@ -1,0 +1,392 @@
+"""A self-contained HTML state-space report.
+
+:func:`render_html` produces one HTML document with no external assets
+(inline CSS, inline SVG): the net drawn by Graphviz, CPN Tools' five report
+sections as tables, the SCC graph when it is small, a chart of the integer
+bounds (matplotlib, rendered without pyplot) and the checked CTL properties
+with their witness or counterexample paths.  When Graphviz's ``dot`` is not
+installed the drawings are replaced by a note; everything else is still there.
+
+>>> import cpn
+>>> from analysis.statespace import state_space
+>>> from analysis.report import standard_report
+>>> top = cpn.Module("M")
+>>> a = top.place("A", cpn.UNIT, init=[()]); b = top.place("B", cpn.UNIT)
+>>> t = top.transition("T"); _ = top.arc(a, t, None); _ = top.arc(t, b, None)
+>>> ss = state_space(cpn.Net(top))
+>>> page = render_html(standard_report(ss), ss, properties={"no deadlock": "AG not dead"}, drawings=False)
+>>> page.startswith("<!DOCTYPE html>"), "Liveness Properties" in page, "counterexample" in page
+(True, True, True)
+"""
+
+from __future__ import annotations
+
+import html as _html
+import io
+import re
+from collections.abc import Mapping, Sequence
+from datetime import datetime, timezone
+from typing import Any
+
+__all__ = ["render_html", "bounds_chart_svg", "write_html"]
+
+_LIST_LIMIT = 100
+_PATH_LIMIT = 200
+
+_CSS = """
+:root { --fg:#1d2733; --muted:#5b6b7c; --line:#d7dee6; --ok:#1f7a3a; --bad:#b3261e; --accent:#2f5b8f; }
+* { box-sizing: border-box; }
+body { font-family: -apple-system, "Segoe UI", Helvetica, Arial, sans-serif; color: var(--fg);
+       margin: 0; background: #f6f8fa; line-height: 1.45; }
+header { background: #23364d; color: #fff; padding: 18px 32px; }
+header h1 { margin: 0 0 4px 0; font-size: 22px; font-weight: 600; }
+header .meta { color: #c8d3df; font-size: 13px; }
+nav { background: #fff; border-bottom: 1px solid var(--line); padding: 8px 32px; font-size: 14px;
+      position: sticky; top: 0; z-index: 2; }
+nav a { color: var(--accent); text-decoration: none; margin-right: 18px; }
+main { padding: 8px 32px 40px 32px; max-width: 1200px; }
+section { background: #fff; border: 1px solid var(--line); border-radius: 6px; padding: 14px 20px;
+          margin: 18px 0; }
+h2 { font-size: 18px; margin: 0 0 10px 0; color: #23364d; }
+h3 { font-size: 15px; margin: 14px 0 6px 0; }
+table { border-collapse: collapse; font-size: 13px; margin: 6px 0 10px 0; }
+th, td { border-bottom: 1px solid var(--line); padding: 4px 12px 4px 0; text-align: left; vertical-align: top; }
+th { color: var(--muted); font-weight: 600; }
+td.num { text-align: right; font-variant-numeric: tabular-nums; }
+code, .mono { font-family: "SFMono-Regular", Menlo, Consolas, monospace; font-size: 12px; }
+.badge { display: inline-block; border-radius: 10px; padding: 1px 9px; font-size: 12px; font-weight: 600; color: #fff; }
+.ok { background: var(--ok); } .bad { background: var(--bad); } .warn { background: #a86b00; }
+.note { color: var(--muted); font-size: 13px; font-style: italic; }
+.drawing { overflow: auto; border: 1px solid var(--line); border-radius: 4px; padding: 6px;
+           background: #fff; text-align: center; }
+.drawing svg { max-width: 100%; max-height: 80vh; width: auto; height: auto; }
+details { margin: 4px 0 10px 0; } summary { cursor: pointer; color: var(--accent); font-size: 13px; }
+pre { background: #f3f5f7; padding: 6px 10px; border-radius: 4px; font-size: 12px; overflow: auto; margin: 4px 0; }
+.prop { border-top: 1px solid var(--line); padding: 8px 0; }
+.prop:first-of-type { border-top: none; }
+"""
+
+
+def _e(x: Any) -> str:
+    return _html.escape(str(x), quote=True)
+
+
+def _inline_svg(svg: str) -> str:
+    """SVG text ready to inline: no XML declaration, DOCTYPE, comments or metadata."""
+    svg = re.sub(r"<\?xml[^>]*\?>", "", svg)
+    svg = re.sub(r"<!DOCTYPE[^>]*>", "", svg, flags=re.S)
+    svg = re.sub(r"<!--.*?-->", "", svg, flags=re.S)
+    svg = re.sub(r"<metadata>.*?</metadata>", "", svg, flags=re.S)
+    return svg.strip()
+
+
+def _report_data(report: Any) -> dict[str, Any]:
+    if report is None:
+        return {}
+    if isinstance(report, Mapping):
+        return dict(report)
+    to_dict = getattr(report, "to_dict", None)
+    if callable(to_dict):
+        return to_dict()
+    from .render_json import report_dict
+
+    return report_dict(report)
+
+
+def _nodes_text(nodes: Sequence[int]) -> str:
+    nodes = list(nodes)
+    if not nodes:
+        return "None"
+    shown = ", ".join(str(n) for n in nodes[:_LIST_LIMIT])
+    if len(nodes) > _LIST_LIMIT:
+        shown += f", ... ({len(nodes) - _LIST_LIMIT} more)"
+    return shown
+
+
+def _names_list(names: Sequence[str]) -> str:
+    names = list(names)
+    if not names:
+        return "<p>None</p>"
+    items = "".join(f"<li><code>{_e(n)}</code></li>" for n in names[:_LIST_LIMIT])
+    more = f"<li class='note'>... {len(names) - _LIST_LIMIT} more</li>" if len(names) > _LIST_LIMIT else ""
+    return f"<ul>{items}{more}</ul>"
+
+
+def bounds_chart_svg(places: Mapping[str, Mapping[str, Any]], max_places: int = 40) -> str:
+    """A horizontal bar chart of the best integer bounds per place instance (SVG text).
+
+    Rendered with :class:`matplotlib.figure.Figure` directly, so no pyplot
+    state or GUI backend is involved.
+    """
+    import matplotlib
+    from matplotlib.figure import Figure
+
+    names = list(places)[:max_places]
+    upper = [_as_number(places[n].get("upper")) for n in names]
+    lower = [_as_number(places[n].get("lower")) for n in names]
+    height = max(1.6, 0.32 * len(names) + 0.9)
+    with matplotlib.rc_context({"svg.fonttype": "none", "font.size": 9, "svg.hashsalt": "cpn"}):
+        fig = Figure(figsize=(7.5, height))
+        ax = fig.subplots()
+        ys = list(range(len(names)))
+        ax.barh(ys, upper, color="#9db7d5", label="upper bound")
+        ax.barh(ys, lower, color="#2f5b8f", label="lower bound", height=0.5)
+        ax.set_yticks(ys)
+        ax.set_yticklabels(names)
+        ax.invert_yaxis()
+        ax.set_xlabel("tokens")
+        ax.xaxis.get_major_locator().set_params(integer=True)
+        for y, u in zip(ys, upper):
+            ax.text(u, y, f" {u:g}", va="center", fontsize=8, color="#23364d")
+        ax.legend(loc="lower right", fontsize=8, frameon=False)
+        ax.spines["top"].set_visible(False)
+        ax.spines["right"].set_visible(False)
+        if upper:
+            ax.set_xlim(0, max(max(upper) * 1.15, 1))
+        fig.tight_layout()
+        buf = io.StringIO()
+        fig.savefig(buf, format="svg", metadata={"Date": None})
+    return _inline_svg(buf.getvalue())
+
+
+def _as_number(x: Any) -> float:
+    try:
+        return float(x)
+    except (TypeError, ValueError):
+        return 0.0
+
+
+# --------------------------------------------------------------------------- sections
+def _statistics(d: Mapping[str, Any]) -> str:
+    rows = [("Status", d.get("status")), ("Nodes", d.get("nodes")), ("Arcs", d.get("arcs")),
+            ("Seconds", d.get("seconds")), ("SCC nodes", d.get("scc_nodes")), ("SCC arcs", d.get("scc_arcs"))]
+    if d.get("stop_reason"):
+        rows.insert(1, ("Stopped by", d.get("stop_reason")))
+    known = {"status", "nodes", "arcs", "seconds", "scc_nodes", "scc_arcs", "stop_reason"}
+    rows += [(k.replace("_", " ").capitalize().replace("Scc", "SCC"), v) for k, v in d.items() if k not in known]
+    body = "".join(f"<tr><th>{_e(k)}</th><td class='num'>{_e(_fmt(v))}</td></tr>" for k, v in rows if v is not None)
+    return f"<table>{body}</table>"
+
+
+def _fmt(v: Any) -> str:
+    if isinstance(v, float):
+        return f"{v:.3f}"
+    return str(v)
+
+
+def _boundedness(d: Mapping[str, Any], chart: str | None) -> str:
+    places = d.get("places")
+    if places is None:
+        places = {k: v for k, v in d.items() if isinstance(v, Mapping)}
+    rows = []
+    for name, b in places.items():
+        rows.append(
+            f"<tr><td><code>{_e(name)}</code></td><td class='num'>{_e(b.get('upper', ''))}</td>"
+            f"<td class='num'>{_e(b.get('lower', ''))}</td><td class='mono'>{_e(b.get('upper_multiset', ''))}</td>"
+            f"<td class='mono'>{_e(b.get('lower_multiset', ''))}</td></tr>"
+        )
+    out = ["<h3>Best integer and multiset bounds</h3>",
+           "<table><tr><th>Place instance</th><th>Upper</th><th>Lower</th><th>Upper multiset</th>"
+           "<th>Lower multiset</th></tr>" + "".join(rows) + "</table>"]
+    extra = [(k, v) for k, v in d.items() if k != "places" and not isinstance(v, Mapping)]
+    if extra:
+        out.append("<table>" + "".join(f"<tr><th>{_e(k.replace('_', ' '))}</th><td class='num'>{_e(v)}</td></tr>"
+                                       for k, v in extra) + "</table>")
+    if chart:
+        out.append(f"<h3>Integer bounds</h3><div class='drawing'>{chart}</div>")
+    return "".join(out)
+
+
+def _home(d: Mapping[str, Any]) -> str:
+    homes = list(d.get("home_markings", []))
+    if d.get("all"):
+        return f"<p>Home markings: all {len(homes)} nodes (every marking is a home marking).</p>"
+    return f"<p>Home markings: {_e(_nodes_text(homes))}</p>"
+
+
+def _liveness(d: Mapping[str, Any]) -> str:
+    dead = list(d.get("dead_markings", []))
+    return (f"<h3>Dead markings ({len(dead)})</h3><p>{_e(_nodes_text(dead))}</p>"
+            f"<h3>Dead transition instances</h3>{_names_list(d.get('dead_transitions', []))}"
+            f"<h3>Live transition instances</h3>{_names_list(d.get('live_transitions', []))}")
+
+
+def _fairness(d: Mapping[str, Any]) -> str:
+    per = d.get("transitions")
+    if per is None:
+        per = {k: v for k, v in d.items() if isinstance(v, str)}
+    rows = "".join(f"<tr><td><code>{_e(t)}</code></td><td>{_e(v)}</td></tr>" for t, v in per.items())
+    out = f"<table><tr><th>Transition instance</th><th>Fairness</th></tr>{rows}</table>"
+    if d.get("infinite_sequences") is False:
+        out += "<p class='note'>The state space has no infinite occurrence sequences.</p>"
+    return out
+
+
+def _normalise_properties(properties: Any) -> list[tuple[str | None, Any]]:
+    if properties is None:
+        return []
+    if isinstance(properties, Mapping):
+        return [(str(k), v) for k, v in properties.items()]
+    if isinstance(properties, (str, bytes)) or not isinstance(properties, Sequence):
+        return [(None, properties)]
+    return [(None, p) for p in properties]
+
+
+def _properties(items: list[tuple[str | None, Any]], ss: Any) -> str:
+    from .ctl import CTLResult, check
+
+    net = ss.net
+    out = []
+    for name, p in items:
+        if not isinstance(p, CTLResult) and not hasattr(p, "holds"):
+            try:
+                p = check(ss, p)
+            except Exception as e:  # a bad formula must not lose the whole report
+                out.append(f"<div class='prop'><b>{_e(name or p)}</b> <span class='badge warn'>error</span>"
+                           f"<pre>{_e(type(e).__name__)}: {_e(e)}</pre></div>")
+                continue
+        f = getattr(p, "formula", p)
+        text = f.pretty() if callable(getattr(f, "pretty", None)) else str(f)
+        holds = bool(getattr(p, "holds", False))
+        badge = "<span class='badge ok'>holds</span>" if holds else "<span class='badge bad'>fails</span>"
+        title = f"<b>{_e(name)}</b> " if name else ""
+        partial = " <span class='badge warn'>partial state space</span>" if getattr(p, "partial", False) else ""
+        parts = [f"<div class='prop'>{title}{badge}{partial}<br><code>{_e(text)}</code>"]
+        kind = getattr(p, "kind", None)
+        path = list(getattr(p, "path", []) or [])
+        nodes = list(getattr(p, "nodes", []) or [])
+        loop = getattr(p, "loop", None)
+        if kind:
+            shape = "lasso: a prefix, then a cycle repeated forever" if loop is not None else "path"
+            parts.append(f"<details open><summary>{_e(kind)} ({shape}, {len(path)} steps, "
+                         f"from node {nodes[0] if nodes else 1})</summary>")
+            rows = []
+            for i, be in enumerate(path[:_PATH_LIMIT]):
+                mark = " <span class='badge warn'>cycle starts</span>" if loop is not None and i == loop else ""
+                rows.append(f"<tr><td class='num'>{i + 1}</td><td class='num'>{nodes[i]}</td>"
+                            f"<td><code>{_e(net.format_binding(be))}</code>{mark}</td>"
+                            f"<td class='num'>{nodes[i + 1]}</td></tr>")
+            if len(path) > _PATH_LIMIT:
+                rows.append(f"<tr><td colspan='4' class='note'>... {len(path) - _PATH_LIMIT} more steps</td></tr>")
+            if rows:
+                parts.append("<table><tr><th>Step</th><th>From</th><th>Binding element</th><th>To</th></tr>"
+                             + "".join(rows) + "</table>")
+            if loop is not None and nodes:
+                parts.append(f"<p class='note'>The last node returns to node {nodes[loop]}: the cycle repeats.</p>")
+            elif nodes and ss.out_degree(nodes[-1]) == 0:
+                parts.append(f"<p class='note'>Node {nodes[-1]} is a dead marking: the path ends there.</p>")
+            last = nodes[-1] if nodes else 1
+            parts.append(f"<details><summary>marking of node {last}</summary>"
+                         f"<pre>{_e(net.format_state(ss.state(last)) or '(empty)')}</pre></details>")
+            parts.append("</details>")
+        parts.append("</div>")
+        out.append("".join(parts))
+    return "".join(out) or "<p>None checked.</p>"
+
+
+def _drawing(make: Any, what: str) -> str:
+    from .draw import DrawingError
+
+    try:
+        return f"<div class='drawing'>{_inline_svg(make())}</div>"
+    except DrawingError as e:
+        return f"<p class='note'>The {what} is not drawn: {_e(e)}</p>"
+
+
+# --------------------------------------------------------------------------- page
+def render_html(report: Any, ss: Any, properties: Any = None, title: str | None = None,
+                drawings: bool = True, max_scc_drawn: int = 100) -> str:
+    """The state-space report as one self-contained HTML document.
+
+    Parameters
+    ----------
+    report : StandardReport, dict or None
+        The standard report (:func:`analysis.report.standard_report`), its
+        dictionary form, or ``None`` to compute it from *ss*.
+    ss : StateSpace
+    properties : mapping, sequence or None
+        CTL properties to show: ``{name: formula}`` or a list; each formula
+        is a formula object, a formula text or an already checked
+        :class:`analysis.ctl.CTLResult`.  Properties already in
+        ``report.properties`` are shown too.
+    title : str, optional
+    drawings : bool
+        Draw the net and the SCC graph with Graphviz (when ``dot`` is
+        installed; otherwise a note says why they are missing).
+    max_scc_drawn : int
+        Draw the SCC graph only when it has at most this many nodes.
+    """
+    if report is None:
+        from .report import standard_report
+
+        report = standard_report(ss)
+    data = _report_data(report)
+    net = ss.net
+    title = title or f"State space report: {net.name}"
+    stats = data.get("statistics", {})
+    status = stats.get("status", getattr(ss, "status", ""))
+    items = [(None, p) for p in (getattr(report, "properties", None) or ())] + _normalise_properties(properties)
+
+    if drawings:
+        from .draw import net_svg
+
+        net_html = _drawing(lambda: net_svg(net), "net")
+    else:
+        net_html = "<p class='note'>Drawings were turned off.</p>"
+
+    scc_html = ""
+    scc_n = stats.get("scc_nodes")
+    if drawings and scc_n is not None and scc_n <= max_scc_drawn:
+        from .draw import scc_svg
+        from .scc import scc_graph
+
+        scc_html = ("<h3>SCC graph</h3><p class='note'>Terminal components are outlined in red; "
+                    "small circles are trivial components (one node on no cycle).</p>"
+                    + _drawing(lambda: scc_svg(scc_graph(ss), max_nodes=max_scc_drawn), "SCC graph"))
+    elif scc_n is not None and scc_n > max_scc_drawn:
+        scc_html = f"<p class='note'>The SCC graph has {scc_n} nodes (more than {max_scc_drawn}): not drawn.</p>"
+
+    bnd = data.get("boundedness", {})
+    places = bnd.get("places", {k: v for k, v in bnd.items() if isinstance(v, Mapping)})
+    chart = None
+    if places:
+        try:
+            chart = bounds_chart_svg(places)
+        except ImportError:  # pragma: no cover - matplotlib is a dependency
+            chart = None
+
+    badge_cls = "ok" if status == "Full" else "warn"
+    when = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    sections = [
+        ("net", "Net", net_html),
+        ("statistics", "Statistics", _statistics(stats) + scc_html),
+        ("boundedness", "Boundedness Properties", _boundedness(bnd, chart)),
+        ("home", "Home Properties", _home(data.get("home", {}))),
+        ("liveness", "Liveness Properties", _liveness(data.get("liveness", {}))),
+        ("fairness", "Fairness Properties", _fairness(data.get("fairness", {}))),
+    ]
+    if items:
+        sections.append(("properties", "CTL Properties", _properties(items, ss)))
+    nav = "".join(f"<a href='#{sid}'>{_e(name)}</a>" for sid, name, _ in sections)
+    body = "".join(f"<section id='{sid}'><h2>{_e(name)}</h2>{content}</section>" for sid, name, content in sections)
+    partial_note = ""
+    if status != "Full":
+        why = stats.get("stop_reason") or getattr(ss, "stop_reason", None)
+        partial_note = (f"<section><p><span class='badge warn'>Partial</span> The exploration stopped early"
+                        f"{' (' + _e(why) + ')' if why else ''}: the properties below hold for the explored "
+                        f"part of the state space only.</p></section>")
+    return (
+        "<!DOCTYPE html>\n<html lang='en'><head><meta charset='utf-8'>"
+        "<meta name='viewport' content='width=device-width, initial-scale=1'>"
+        f"<title>{_e(title)}</title><style>{_CSS}</style></head><body>"
+        f"<header><h1>{_e(title)}</h1><div class='meta'>net <b>{_e(net.name)}</b> &middot; "
+        f"<span class='badge {badge_cls}'>{_e(status)}</span> &middot; {_e(stats.get('nodes', ss.num_nodes))} nodes, "
+        f"{_e(stats.get('arcs', ss.num_arcs))} arcs &middot; generated {when}</div></header>"
+        f"<nav>{nav}</nav><main>{partial_note}{body}</main></body></html>\n"
+    )
+
+
+def write_html(path: str, report: Any, ss: Any, **kwargs: Any) -> None:
+    """Write :func:`render_html` to *path* (UTF-8)."""
+    with open(path, "w", encoding="utf-8") as fh:
+        fh.write(render_html(report, ss, **kwargs))

@@ -1,0 +1,123 @@
+"""Simulation speed: steps per second (a script, not a test).
+
+    python benchmarks/bench_simulation.py [--steps 200000] [--n 5] [--profile]
+
+Runs the automatic simulator (uniform choice among enabled binding elements,
+no log, no monitors, then with a log, with two monitors, and CPN Tools' transition-first
+choice) on the coloured dining
+philosophers and on the timed and performance protocols, and prints steps per CPU second
+(process time, so that other load on the machine matters less).
+``--profile`` prints the top of a cProfile of the philosophers run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import pstats
+import sys
+import time
+
+import cpn
+from cpn.monitors import CountTransitionOccurrences, MarkingSize
+from cpn.simulator import Simulator
+
+
+def philosophers(n: int) -> cpn.Net:
+    """The coloured dining philosophers (models.classic.philosophers.coloured if present)."""
+    try:
+        from models.classic.philosophers import coloured  # type: ignore[import-not-found]
+
+        return coloured(n)
+    except ImportError:
+        pass
+    PH = cpn.colours.index("PH", 1, n)
+    p = cpn.var("p", PH)
+    top = cpn.Module("Philosophers")
+    think = top.place("Think", PH, init=PH.all())
+    fork = top.place("Fork", PH, init=PH.all())
+    has_left = top.place("HasLeft", PH)
+    eat = top.place("Eat", PH)
+    take_left = top.transition("TakeLeft")
+    top.arc(think, take_left, p)
+    top.arc(fork, take_left, p)
+    top.arc(take_left, has_left, p)
+    take_right = top.transition("TakeRight")
+    top.arc(has_left, take_right, p)
+    top.arc(fork, take_right, lambda p: PH(p % n + 1))
+    top.arc(take_right, eat, p)
+    release = top.transition("Release")
+    top.arc(eat, release, p)
+    top.arc(release, think, p)
+    top.arc(release, fork, lambda p: cpn.ms(p, PH(p % n + 1)))
+    return cpn.Net(top)
+
+
+def measure(net: cpn.Net, steps: int, monitors: list | None = None, **kw: object) -> tuple[int, float]:
+    """Run *steps* steps; a dead marking restarts from the initial state (the
+    philosophers deadlock after a few dozen steps)."""
+    sim = Simulator(net, seed=1, monitors=monitors or (), **kw)  # type: ignore[arg-type]
+    done = 0
+    t0 = time.process_time()
+    while done < steps:
+        r = sim.run(steps=steps - done, finish=False)
+        done += r.steps
+        if r.reason == "dead":
+            sim.state = net.initial_state
+        elif r.reason != "steps":
+            break
+    dt = time.process_time() - t0
+    sim.finish()
+    return done, dt
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--steps", type=int, default=200_000)
+    ap.add_argument("--n", type=int, default=5, help="number of philosophers")
+    ap.add_argument("--profile", action="store_true")
+    args = ap.parse_args(argv)
+
+    net = philosophers(args.n)
+    rows = []
+    n, dt = measure(net, args.steps)
+    rows.append((f"philosophers n={args.n}", n, dt))
+    n, dt = measure(net, args.steps, log=True)
+    rows.append((f"philosophers n={args.n}, log", n, dt))
+    n, dt = measure(net, args.steps, [MarkingSize("Eat"), CountTransitionOccurrences("Release")])
+    rows.append((f"philosophers n={args.n}, 2 monitors", n, dt))
+    n, dt = measure(net, args.steps, policy="transition")
+    rows.append((f"philosophers n={args.n}, policy=transition", n, dt))
+
+    from models.classic import performance_protocol, timed_protocol
+
+    tsteps = max(args.steps // 10, 1000)
+    tp = timed_protocol.net()
+    n, dt = measure(tp, tsteps)
+    rows.append(("timed protocol (delays 25..75)", n, dt))
+    tp = timed_protocol.net(net_delay=(50, 50))
+    n, dt = measure(tp, tsteps)
+    rows.append(("timed protocol (fixed delay 50)", n, dt))
+    pp = performance_protocol.net()
+    n, dt = measure(pp, tsteps, performance_protocol.monitors(pp))
+    rows.append(("performance protocol + monitors", n, dt))
+
+    print(f"{'model':42} {'steps':>9} {'seconds':>9} {'steps/s':>10}")
+    for name, n, dt in rows:
+        print(f"{name:42} {n:9d} {dt:9.3f} {n / dt:10.0f}")
+
+    if args.profile:
+        prof = cProfile.Profile()
+        sim = Simulator(net, seed=1)
+        prof.runcall(sim.run, steps=args.steps)
+        pstats.Stats(prof, stream=sys.stdout).sort_stats("tottime").print_stats(12)
+        tp = timed_protocol.net()
+        prof = cProfile.Profile()
+        sim = Simulator(tp, seed=1)
+        prof.runcall(sim.run, steps=tsteps)
+        pstats.Stats(prof, stream=sys.stdout).sort_stats("tottime").print_stats(12)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
