@@ -181,13 +181,22 @@ def inscription_text(inscription: Any, show: Callable[[Any], str] | None = None)
     from cpn.inscriptions import Const, Copies, Sum, Tuple, Var
     from cpn.multiset import MultiSet
 
-    sh = show or _show
+    def sh(v: Any) -> str:
+        # the place's colour-set printer, falling back to the generic one for
+        # values it does not expect (e.g. the parts of a tuple pattern)
+        if show is not None:
+            try:
+                return show(v)
+            except Exception:
+                pass
+        return _show(v)
+
     if isinstance(inscription, Var):
         return inscription.name
     if isinstance(inscription, Const):
         return sh(inscription.value)
     if isinstance(inscription, Tuple):
-        return "(" + ",".join(inscription_text(i, sh) for i in inscription.items) + ")"
+        return "(" + ",".join(inscription_text(i) for i in inscription.items) + ")"
     if isinstance(inscription, Copies):
         return f"{inscription.count}`{inscription_text(inscription.pattern, sh)}"
     if isinstance(inscription, Sum):
@@ -199,7 +208,7 @@ def inscription_text(inscription: Any, show: Callable[[Any], str] | None = None)
     if inscription == ():
         return ""
     if type(inscription) is tuple:
-        return "(" + ",".join(inscription_text(i, sh) for i in inscription) + ")"
+        return "(" + ",".join(inscription_text(i) for i in inscription) + ")"
     return sh(inscription)
 
 

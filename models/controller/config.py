@@ -1,0 +1,144 @@
+"""Configuration of the controller model: one frozen :class:`Config`.
+
+Two presets:
+
+* :data:`VERIFY` -- the *verification configuration*: untimed, a SCARA arm
+  (``robot.arms.scara()``, the cheapest IK), a script of eight operator
+  commands, coarse interpolation (``step_mm=60``: a taught move is a few
+  segments), a PMAC rotary buffer of 2 segments, at most one lost message,
+  one emergency-stop press and one following-error fault.  Its state space is
+  small enough for the default test suite.
+* :data:`TIMED` -- the *timed configuration*: the paper's interpolation
+  (8 mm / 35 ms Cartesian, 8 ms joint space), link latency and PMAC servo
+  period, a longer buffer; no faults.  For simulation, not for full
+  exploration.
+
+Time unit of the timed net: **integer microseconds** (35 ms = 35_000).
+
+Operator commands are ``(kind, arg)`` with ``arg`` a tuple of ints:
+
+=========  ==================  ===========================================
+kind       arg                 meaning
+=========  ==================  ===========================================
+param      ``(speed %,)``      set the speed override (PMAC ``I`` variable)
+line       ``(point,)``        straight line to taught point ``point``
+arc        ``(via, end)``      arc from the current pose through ``via``
+joint      ``(point,)``        joint-space move to taught point
+jog        ``(axis, deg)``     jog joint ``axis`` (0-based) by ``deg``
+teach      ``()``              record the current pose in the teach file
+replay     ``()``              replay the teach file (joint space)
+grip       ``(0|1,)``          open / close the gripper (PMAC PLC, ``M1``)
+=========  ==================  ===========================================
+
+>>> VERIFY.buffer_size, TIMED.step_mm, TIMED.cart_period_us
+(2, 8.0, 35000)
+>>> VERIFY.replace(buffer_size=3).buffer_size
+3
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+__all__ = ["Config", "POINTS", "HOME_Q", "VERIFY_SCRIPT", "TIMED_SCRIPT", "VERIFY", "TIMED", "FAULTS", "KINDS"]
+
+#: Command kinds understood by the HMI.
+KINDS = ("param", "line", "arc", "joint", "jog", "teach", "replay", "grip")
+
+#: Seeded faults (``None`` is the correct design).
+FAULTS = (None, "lost_ack", "no_safety", "buffer_overflow")
+
+#: Taught Cartesian points for the SCARA, ``(x, y, z)`` in mm, tool pointing
+#: down (roll = pi).  Index 3 is out of reach (r = 700 > 600), index 4 is
+#: reachable but below the table (``z < z_min``): a workspace violation.
+POINTS: tuple[tuple[float, float, float], ...] = (
+    (450.0, 150.0, 300.0),   # 0: A
+    (350.0, 300.0, 250.0),   # 1: B
+    (250.0, 400.0, 300.0),   # 2: C
+    (700.0, 0.0, 300.0),     # 3: out of reach
+    (450.0, 150.0, 190.0),   # 4: below the table
+)
+
+#: Home pose of the SCARA (deg, deg, mm, deg): the start of every run.
+HOME_Q: tuple[float, ...] = (-15.77, 75.83, 87.0, 60.07)
+
+#: The operator's commands of the verification configuration.
+VERIFY_SCRIPT: tuple[tuple[str, tuple[int, ...]], ...] = (
+    ("param", (80,)),        # speed override 80 %
+    ("line", (1,)),          # A -> B, straight line
+    ("teach", ()),           # record B
+    ("jog", (0, 60)),        # joint 1 by +60 deg: beyond +-50 -> unsafe
+    ("line", (3,)),          # out of reach -> kinematics rejects
+    ("line", (4,)),          # below the table -> workspace violation
+    ("replay", ()),          # back to B (joint space)
+    ("grip", (1,)),          # close the gripper
+)
+
+#: The operator's commands of the timed configuration: a working cycle.
+TIMED_SCRIPT: tuple[tuple[str, tuple[int, ...]], ...] = (
+    ("param", (100,)),
+    ("arc", (1, 2)),         # A -> B -> C along the arc through the three points
+    ("teach", ()),           # record C
+    ("line", (0,)),          # C -> A, straight line
+    ("joint", (1,)),         # A -> B in joint space
+    ("grip", (1,)),
+    ("replay", ()),          # back to C
+)
+
+
+@dataclass(frozen=True)
+class Config:
+    """All settings of the controller model (frozen; use :meth:`replace`).
+
+    Lengths in mm, angles in degrees, times in microseconds.
+    """
+
+    script: tuple[tuple[str, tuple[int, ...]], ...] = VERIFY_SCRIPT
+    points: tuple[tuple[float, float, float], ...] = POINTS
+    home_q: tuple[float, ...] = HOME_Q
+    step_mm: float = 60.0            #: Cartesian segment length (paper: 8 mm)
+    joint_segments: int = 2          #: segments of a joint-space move (0: every 8 ms sample)
+    buffer_size: int = 2             #: PMAC rotary buffer, segments
+    max_losses: int = 1              #: messages the link may lose
+    estop: bool = True               #: the operator may press the emergency stop once
+    following_error: bool = True     #: the PMAC may raise one following-error fault
+    z_min: float = 200.0             #: workspace: table height
+    fault: str | None = None         #: seeded design fault, one of FAULTS
+    timed: bool = False
+    cart_period_us: int = 35_000     #: Cartesian interpolation period
+    joint_period_us: int = 8_000     #: joint-space interpolation period
+    latency_us: int = 2_000          #: one-way host <-> PMAC link latency
+    servo_period_us: int = 442       #: PMAC servo period (reply to a request)
+    timeout_us: int = 20_000         #: host retransmission timeout (timed net)
+    vmax_deg: float = 90.0           #: joint speed limit for joint-space moves (deg/s, mm/s)
+    amax_deg: float = 400.0          #: joint acceleration limit
+
+    def __post_init__(self) -> None:
+        if self.fault not in FAULTS:
+            raise ValueError(f"Config(fault={self.fault!r}): expected one of {FAULTS}")
+        if not isinstance(self.buffer_size, int) or self.buffer_size < 1:
+            raise ValueError(f"Config(buffer_size={self.buffer_size!r}): expected an int >= 1")
+        if self.max_losses < 0:
+            raise ValueError(f"Config(max_losses={self.max_losses!r}): expected >= 0")
+        for kind, arg in self.script:
+            if kind not in KINDS:
+                raise ValueError(f"Config(script): unknown command kind {kind!r}; expected one of {KINDS}")
+            if not isinstance(arg, tuple):
+                raise ValueError(f"Config(script): argument of {kind!r} must be a tuple, got {arg!r}")
+        if self.step_mm <= 0:
+            raise ValueError(f"Config(step_mm={self.step_mm!r}): expected > 0")
+
+    def replace(self, **changes: object) -> "Config":
+        """A copy with ``changes`` (``dataclasses.replace``)."""
+        return dataclasses.replace(self, **changes)
+
+
+#: The verification configuration (untimed, finite, faults off).
+VERIFY = Config()
+
+#: The timed configuration (the paper's periods; no seeded faults, no E-stop).
+TIMED = Config(
+    script=TIMED_SCRIPT, step_mm=8.0, joint_segments=0, buffer_size=8, max_losses=0,
+    estop=False, following_error=False, timed=True,
+)

@@ -1,0 +1,213 @@
+"""The real robot code the controller model runs, with caches.
+
+A :class:`RobotContext` is built once per net from a :class:`~.config.Config`.
+Guards and code segments of the modules call its methods; each method is
+memoised (``functools.lru_cache`` per context) and keyed by small hashable
+values (point indices, rounded joint tuples), so state-space exploration does
+not repeat the maths.
+
+Poses on tokens are tuples of joint values rounded to 0.01, in **degrees for
+revolute joints and mm for prismatic ones** (SCARA: ``(theta1, theta2, d3,
+theta4)``).
+
+>>> from models.controller.config import VERIFY
+>>> ctx = RobotContext(VERIFY)
+>>> ctx.ik_point(1, VERIFY.home_q)
+(4.63, 79.93, 137.0, 84.56)
+>>> ctx.ik_point(3, VERIFY.home_q) is None            # out of reach
+True
+>>> ctx.check((70.0, 10.0, 100.0, 0.0))
+'joint limit: scara joint 1 = 70 deg is outside its range [-50, 50] deg'
+>>> ctx.pmac_line((4.63, 79.93, 137.0, 84.56))
+'X4.63Y79.93Z137A84.56'
+>>> ctx.parse_line('TM35X4.63Y79.93Z137A84.56'), ctx.move_time_us('TM35X4.63Y79.93Z137A84.56')
+((4.63, 79.93, 137.0, 84.56), 35000)
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from typing import Optional
+
+import numpy as np
+
+from robot.arms import scara
+from robot.kinematics import xyzrpy_to_pose
+from robot.errors import RobotError
+from robot.jointpath import cartesian_to_joint
+from robot.path import arc_path, line_path
+from robot.pmac.program import parse_program_line
+from robot.trajectory import lspb
+
+from .config import Config
+
+__all__ = ["RobotContext", "Segment", "AXES"]
+
+#: PMAC axis letters of the joints, in order.
+AXES = ("X", "Y", "Z", "A", "B", "C")
+
+#: One interpolation segment: joint target (rounded) and duration in microseconds.
+Segment = tuple[tuple[float, ...], int]
+
+
+def _round(q: "np.ndarray | tuple[float, ...]") -> tuple[float, ...]:
+    return tuple(round(float(v), 2) + 0.0 for v in q)
+
+
+class RobotContext:
+    """The arm, the taught points and the cached robot computations of one net."""
+
+    def __init__(self, config: Config) -> None:
+        self.config = config
+        self.arm = scara()
+        self.revolute = np.array([bool(r) for r in self.arm.revolute])
+        self.ik_point = functools.lru_cache(maxsize=None)(self._ik_point)
+        self.plan = functools.lru_cache(maxsize=None)(self._plan)
+        self.check = functools.lru_cache(maxsize=None)(self._check)
+        self.check_plan = functools.lru_cache(maxsize=None)(self._check_plan)
+        self.pmac_line = functools.lru_cache(maxsize=None)(self._pmac_line)
+        self.parse_line = functools.lru_cache(maxsize=None)(self._parse_line)
+
+    # -- units ---------------------------------------------------------------
+    def to_model(self, q: tuple[float, ...]) -> np.ndarray:
+        """Token joint values (deg / mm) to the arm's (rad / mm)."""
+        q = np.asarray(q, float)
+        return np.where(self.revolute, np.radians(q), q)
+
+    def to_token(self, q: np.ndarray) -> tuple[float, ...]:
+        """The arm's joint values to a rounded token tuple (deg / mm)."""
+        q = np.asarray(q, float)
+        return _round(np.where(self.revolute, np.degrees(q), q))
+
+    def point_pose(self, i: int) -> np.ndarray:
+        """Pose of taught point ``i``: its position, tool pointing down."""
+        x, y, z = self.config.points[i]
+        return xyzrpy_to_pose([x, y, z, math.pi, 0.0, 0.0])
+
+    # -- kinematics analysis ------------------------------------------------
+    def _ik_point(self, i: int, q_near: tuple[float, ...]) -> Optional[tuple[float, ...]]:
+        """IK of taught point ``i`` nearest ``q_near``; ``None`` if out of reach."""
+        if not 0 <= i < len(self.config.points):
+            return None
+        try:
+            return self.to_token(self.arm.ikine(self.point_pose(i), q0=self.to_model(q_near)))
+        except RobotError:
+            return None
+
+    # -- trajectory planning and interpolation --------------------------------
+    def _plan(self, kind: str, q_from: tuple[float, ...], arg: tuple[int, ...],
+              qlist: tuple[tuple[float, ...], ...], speed: int) -> Optional[tuple[Segment, ...]]:
+        """The segments of a move, or ``None`` when a node has no IK solution.
+
+        ``line``/``arc``: :func:`robot.path.line_path` / :func:`~robot.path.arc_path`
+        at ``step_mm`` and the Cartesian period, each node solved by
+        :func:`robot.jointpath.cartesian_to_joint`; ``joint``/``jog``/``replay``:
+        :func:`robot.trajectory.lspb` legs through ``qlist`` at the joint period.
+        """
+        c = self.config
+        period = c.cart_period_us / 1e6
+        q0 = self.to_model(q_from)
+        try:
+            if kind in ("line", "arc"):
+                v = (speed / 100.0) * c.step_mm / period
+                T0 = self.arm.fkine(q0)
+                if kind == "line":
+                    path = line_path(T0, self.point_pose(arg[0]), step=c.step_mm, period=period, speed=v)
+                else:
+                    path = arc_path(T0, self.point_pose(arg[0]), self.point_pose(arg[1]),
+                                    step=c.step_mm, period=period, speed=v)
+                jp = cartesian_to_joint(self.arm, path, q0=q0)
+                # one segment per interpolation period, stretched by the speed override
+                dt = int(round(c.cart_period_us * 100.0 / speed))
+                return tuple((self.to_token(q), dt) for q in jp.q[1:])
+            segs: list[Segment] = []
+            start = q0
+            for target in qlist:
+                qf = self.to_model(target)
+                scale = np.where(self.revolute, math.pi / 180.0, 1.0) * (speed / 100.0)
+                traj = lspb(start, qf, vmax=c.vmax_deg * scale, amax=c.amax_deg * scale,
+                            period=c.joint_period_us / 1e6, method="sync")
+                qs, ts = np.asarray(traj.q), np.asarray(traj.t)
+                if len(qs) < 2:
+                    qs, ts = np.array([start, qf]), np.array([0.0, c.joint_period_us / 1e6])
+                if c.joint_segments > 0:
+                    idx = np.unique(np.linspace(0, len(qs) - 1, c.joint_segments + 1).round().astype(int))
+                    qs, ts = qs[idx], ts[idx]
+                for q, dt in zip(qs[1:], np.diff(ts)):
+                    segs.append((self.to_token(q), max(1, int(round(dt * 1e6)))))
+                start = qf
+            return tuple(segs)
+        except RobotError:
+            return None
+
+    # -- safety check ---------------------------------------------------------
+    def _check(self, q: tuple[float, ...]) -> Optional[str]:
+        """Why joint pose ``q`` is unsafe (joint limits, workspace), or ``None``."""
+        qm = self.to_model(q)
+        if not bool(self.arm.within_limits(qm)):
+            try:
+                self.arm.check_limits(qm)
+            except RobotError as e:
+                return f"joint limit: {_degrees_message(e, q, self)}"
+            return "joint limit"
+        z = float(self.arm.fkine(qm)[2, 3])
+        if z < self.config.z_min - 1e-6:
+            return f"workspace: z = {z:.1f} mm below the table at {self.config.z_min:.1f} mm"
+        return None
+
+    def _check_plan(self, segments: Optional[tuple[Segment, ...]]) -> Optional[str]:
+        """The first reason a plan is unsafe, or ``None``; a plan of ``None`` is unreachable."""
+        if segments is None:
+            return "workspace: a node of the path has no inverse kinematics solution"
+        for q, _ in segments:
+            why = self.check(q)
+            if why:
+                return why
+        return None
+
+    # -- PMAC motion program text ---------------------------------------------
+    def _pmac_line(self, q: tuple[float, ...], dt_us: Optional[int] = None) -> str:
+        """A motion-program move line ``[TMt]X..Y..Z..A..`` (one axis word per joint, TM in ms)."""
+        tm = "" if dt_us is None else f"TM{dt_us / 1000:g}"
+        return tm + "".join(f"{a}{v:g}" for a, v in zip(AXES, q))
+
+    def segment_line(self, goal: tuple, k: int) -> str:
+        """The PMAC line of segment ``k`` of the plan of ``goal``."""
+        q, dt = self.plan(*goal[1:])[k]
+        return self.pmac_line(q, dt)
+
+    def n_segments(self, goal: tuple) -> int:
+        """How many segments the plan of ``goal`` has (0 when it has none)."""
+        return len(self.plan(*goal[1:]) or ())
+
+    def move_time_us(self, line: str) -> int:
+        """The ``TM`` move time of a line, microseconds (0 without ``TM``)."""
+        return self._tm(line)
+
+    @functools.lru_cache(maxsize=None)
+    def _tm(self, line: str) -> int:
+        statements, _ = parse_program_line(line, 0)
+        for s in statements:
+            if s.op == "TM":
+                return int(round(float(s.args[0][1]) * 1000))
+        return 0
+
+    def _parse_line(self, line: str) -> tuple[float, ...]:
+        """The joint values of a move line, parsed by :mod:`robot.pmac.program`."""
+        statements, _ = parse_program_line(line, 0)
+        words = dict((axis, val) for s in statements if s.op == "MOVE" for axis, val in s.args[0])
+        return tuple(float(words[a][1]) for a in AXES[: self.arm.n] if a in words)
+
+
+def _degrees_message(err: Exception, q: tuple[float, ...], ctx: RobotContext) -> str:
+    """Rewrite the arm's radian message into the token units (deg / mm)."""
+    qlim = ctx.arm.qlim
+    for j, v in enumerate(q):
+        lo, hi = qlim[j]
+        if ctx.revolute[j]:
+            lo, hi = math.degrees(lo), math.degrees(hi)
+        if not lo - 1e-6 <= v <= hi + 1e-6:
+            unit = "deg" if ctx.revolute[j] else "mm"
+            return f"{ctx.arm.name} joint {j + 1} = {v:g} {unit} is outside its range [{lo:g}, {hi:g}] {unit}"
+    return str(err)
