@@ -359,3 +359,23 @@ def test_binding_element_text_uses_colour_sets():
     top.arc(a, t, p)
     net = cpn.Net(top)
     assert [repr(be) for be in net.enabled(net.initial_state)] == ["(Top'T 1, <p=ph(1)>)", "(Top'T 1, <p=ph(2)>)"]
+
+
+def test_regression_fused_successors_keep_each_place_apart():
+    """Firing code once reused the name of another place's token dict (found by
+    the SNAKES differential test and on Philosophers-COL-000005)."""
+    PH = colours.index("PH", 1, 3)
+    x = var("x", PH)
+    top = cpn.Module("M")
+    p0 = top.place("P0", PH)
+    p1 = top.place("P1", PH, init=PH.all())
+    p2 = top.place("P2", PH, init=PH.all())
+    t = top.transition("T")
+    top.arc(p1, t, x)
+    top.arc(p2, t, x)
+    top.arc(t, p0, x)
+    net = cpn.Net(top)
+    succ = net.successors(net.initial_state)
+    assert len(succ) == len(net.enabled(net.initial_state)) == 3
+    for be, s in succ:
+        assert s == net.fire(net.initial_state, be)
