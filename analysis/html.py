@@ -387,6 +387,8 @@ def render_html(report: Any, ss: Any, properties: Any = None, title: str | None 
 
 
 def write_html(path: str, report: Any, ss: Any, **kwargs: Any) -> None:
-    """Write :func:`render_html` to *path* (UTF-8)."""
-    with open(path, "w", encoding="utf-8") as fh:
-        fh.write(render_html(report, ss, **kwargs))
+    """Write :func:`render_html` to *path* (UTF-8), atomically: a failure leaves
+    the previous file intact."""
+    from .files import write_atomic
+
+    write_atomic(path, render_html(report, ss, **kwargs))

@@ -18,6 +18,7 @@ import math
 import os
 from typing import Any
 
+from .files import write_atomic
 from .performance import PerformanceReport
 
 __all__ = ["render_text", "render_csv", "render_json", "render_html", "write_report", "plot_monitors", "FORMATS"]
@@ -168,8 +169,7 @@ def write_report(report: PerformanceReport, path: str | os.PathLike) -> str:
     fmt = FORMATS.get(ext)
     if fmt is None:
         raise ValueError(f"report path {os.fspath(path)!r}: unknown extension {ext!r}; use one of {sorted(FORMATS)}")
-    with open(path, "w", encoding="utf-8") as f:
-        f.write(_RENDER[fmt](report))
+    write_atomic(path, _RENDER[fmt](report))
     return fmt
 
 
@@ -178,15 +178,12 @@ def plot_monitors(report: PerformanceReport, path: str | os.PathLike | None = No
     """Plot the observed values of each monitor over model time (one axis per
     monitor, run *run*; timed monitors as steps).  Saves to *path* if given;
     returns the matplotlib figure.  Uses the Agg backend when none is set."""
-    import matplotlib
-
-    if path is not None:
-        matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure  # no pyplot: leaves the user's backend alone
 
     chosen = [m for m in report.monitors if (monitors is None or m.name in monitors) and m.series
               and run < len(m.series) and m.series[run][0]]
-    fig, axes = plt.subplots(max(len(chosen), 1), 1, figsize=(8, 2.2 * max(len(chosen), 1)), squeeze=False)
+    fig = Figure(figsize=(8, 2.2 * max(len(chosen), 1)))
+    axes = fig.subplots(max(len(chosen), 1), 1, squeeze=False)
     for ax, m in zip(axes[:, 0], chosen):
         times, values = m.series[run]
         if m.timed:
@@ -200,5 +197,4 @@ def plot_monitors(report: PerformanceReport, path: str | os.PathLike | None = No
     fig.tight_layout()
     if path is not None:
         fig.savefig(path)
-        plt.close(fig)
     return fig

@@ -381,15 +381,12 @@ def compile_transition(
                 continue
             d = g.tmp("_d")
             h = g.tmp("_h")
-            if any(not isinstance(t, Pattern) for _, t in ins.get(pidx, ())) or any(
-                not isinstance(t, Pattern) for _, t, _ in outs.get(pidx, ())
-            ):
-                maybe_none.add(h)
             if pidx in resets:
                 g.emit(depth, f"{d} = {{}}")
                 g.emit(depth, f"{h} = 0")
             else:
-                g.emit(depth, f"{d} = dict(M[{pidx}]._d)")
+                src = f"_P{pidx}" if cache.get("__fused__") and pidx in ins else f"M[{pidx}]._d"
+                g.emit(depth, f"{d} = dict({src})")
                 if not timed:
                     g.emit(depth, f"{h} = M[{pidx}]._h")
                 for i, (k, term) in enumerate(ins.get(pidx, ())):
@@ -411,7 +408,10 @@ def compile_transition(
                         if timed:
                             g.emit(depth, f"_sub_e({d}, {r}, {k}, True)")
                         else:
-                            g.emit(depth, f"if isinstance({r}, _MSType): _sub_e({d}, {r}, {k}, False); {h} = None")
+                            g.emit(depth, f"if isinstance({r}, _MSType):")
+                            v, n = g.tmp("_v"), g.tmp("_n")
+                            g.emit(depth + 1, f"for {v}, {n} in {r}._d.items():")
+                            emit_sub_inline(d, h, v, f"({n} * {k})", depth + 2)
                             g.emit(depth, "else:")
                             emit_sub_inline(d, h, r, k, depth + 1)
             member = g.const(_member_test(pl.colour_set), "_in")
@@ -440,7 +440,12 @@ def compile_transition(
                     if timed:
                         g.emit(depth, f"{helper}({d}, {r}, {k}, {chk}, {cs}, {pl.name!r}, {where!r}, now + _tdelay + {_delay_code(adelay, call_code)})")
                     else:
-                        g.emit(depth, f"if isinstance({r}, _MSType): {helper}({d}, {r}, {k}, {chk}, {cs}, {pl.name!r}, {where!r}, None); {h} = None")
+                        g.emit(depth, f"if isinstance({r}, _MSType):")
+                        v, n = g.tmp("_v"), g.tmp("_n")
+                        g.emit(depth + 1, f"for {v}, {n} in {r}._d.items():")
+                        if check_colours:
+                            g.emit(depth + 2, f"if {v} not in {member}: raise {g.const(_colour_error, '_ce')}({v}, {pl.name!r}, {where!r}, {cs})")
+                        emit_add_inline(d, h, v, f"({n} * {k})", depth + 2)
                         g.emit(depth, "else:")
                         if check_colours:
                             g.emit(depth + 1, f"if {r} not in {member}: raise {g.const(_colour_error, '_ce')}({r}, {pl.name!r}, {where!r}, {cs})")
@@ -586,6 +591,7 @@ def compile_transition(
         assert not guards_left and not checks_left, (guards_left, checks_left)
         btuple = "(" + "".join(vname(v) + ", " for v in variables) + ")"
         if fused:
+            cache["__fused__"] = True
             gen_apply_body(depth, cache, unpack=False)
             g.emit(depth, f"yield _tnew(_BE, (_T, {btuple})), _tnew(_State, (tuple(L), 0))")
         elif timed_net:

@@ -234,7 +234,10 @@ def ms(*values: Any) -> MultiSet:
     >>> ms()
     empty
     """
-    return MultiSet(values)
+    d: dict = {}
+    for v in values:
+        d[v] = d.get(v, 0) + 1
+    return MultiSet._make(d)
 
 
 class TimedMultiSet(MultiSet):

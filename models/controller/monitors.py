@@ -212,13 +212,11 @@ def what_if_latency(latencies: Sequence[int], replications: int = 3, seed: int =
 
 def plot_what_if(result: WhatIf) -> Any:
     """A matplotlib Figure: underruns and mean segment cycle time against link latency."""
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure  # no pyplot: leaves the user's backend alone
 
     lat = np.array(result.latencies_us) / 1000
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4))
+    fig = Figure(figsize=(10, 4))
+    ax1, ax2 = fig.subplots(1, 2)
     u = np.array(result.underruns)
     ax1.errorbar(lat, u[:, 0], yerr=np.nan_to_num(u[:, 1]), marker="o", capsize=3)
     ax1.set_xlabel("one-way link latency (ms)")

@@ -365,12 +365,22 @@ def test_ik_joint_sequence_reproduces_path_on_real_arms(make):
     from robot import arms
 
     arm = getattr(arms, make)()
-    q0 = np.array([0.0, -np.pi / 2, 0.0, 0.0, -np.pi / 2, 0.0]) if make == "hp6" else np.array([0.3, 0.6, 50.0, 0.0])
-    q0 = np.clip(q0, arm.qlim[:, 0] + 1e-3, arm.qlim[:, 1] - 1e-3)
+    q0 = np.radians([10.0, -70.0, 20.0, 30.0, -60.0, 10.0]) if make == "hp6" else np.array([0.3, 0.6, 50.0, 0.0])
+    assert arm.within_limits(q0)
     T0 = arm.fkine(q0)
-    T1 = transl(30.0, 40.0, -20.0) @ T0
+    T1 = transl(-30.0, -40.0, -20.0) @ T0
     path = line_path(T0, T1)
-    jp = cartesian_to_joint(arm, path, q0=q0)
+    jp = cartesian_to_joint(arm, path, q0=q0, max_joint_step=0.2 if make == "hp6" else 5.0)
+    np.testing.assert_allclose(jp.q[0], q0, atol=1e-9)
     np.testing.assert_allclose(arm.fkine(jp.q)[:, :3, 3], path.positions, atol=1e-6)
     np.testing.assert_allclose(arm.fkine(jp.q)[:, :3, :3], path.poses[:, :3, :3], atol=1e-6)
-    assert np.abs(np.diff(jp.q, axis=0)).max() < 0.2
+    assert np.abs(np.diff(jp.q, axis=0))[:, arm.revolute].max() < 0.2  # no branch jump
+
+
+@pytest.mark.parametrize("module", ["path", "trajectory", "lookahead", "jointpath", "teach", "experiment"])
+def test_public_names_exist(module):
+    import importlib
+
+    mod = importlib.import_module(f"robot.{module}")
+    assert mod.__all__ and all(hasattr(mod, name) for name in mod.__all__)
+    assert "cpn" not in {m.split(".")[0] for m in vars(mod) if isinstance(m, str)}

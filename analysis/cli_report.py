@@ -1,0 +1,117 @@
+"""``cpn report MODEL``: explore the state space and print the standard report.
+
+``MODEL`` is resolved by :func:`analysis.loading.load_model` (``pkg.mod:attr``,
+``file.py[:attr]`` or ``file.pnml``), with ``--param name=value`` passed to it.
+``--prop FORMULA`` (repeatable) checks CTL formulas (:mod:`analysis.ctl`);
+the exit code is 1 when one fails, and its counterexample is printed.
+With ``--out PATH`` the report is written atomically (temporary file, then
+``os.replace``) and a short summary goes to stdout.
+
+Exit codes: 0 all properties hold, 1 a property fails, 2 a model or usage
+error (from :mod:`analysis.cli`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from typing import Any
+
+from cpn.errors import CPNError
+
+from .files import write_atomic
+
+__all__ = ["register", "run", "write_atomic"]
+
+
+class ReportError(CPNError, RuntimeError):
+    """A report that cannot be produced as asked (e.g. a renderer is missing)."""
+
+
+def register(subparsers: Any) -> argparse.ArgumentParser:
+    p = subparsers.add_parser(
+        "report",
+        help="explore the state space and print CPN Tools' standard report",
+        description="Explore the state space of MODEL and print the standard report "
+                    "(Statistics, Boundedness, Home, Liveness, Fairness).",
+    )
+    p.add_argument("model", metavar="MODEL", help="pkg.module:attr, file.py[:attr] or file.pnml")
+    p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                   help="parameter for a model function (repeatable; values are Python literals)")
+    p.add_argument("--format", choices=("text", "json", "html"), default="text")
+    p.add_argument("--out", metavar="PATH", help="write the report here (atomically) and print a summary")
+    p.add_argument("--max-nodes", type=int, default=None, metavar="N")
+    p.add_argument("--max-arcs", type=int, default=None, metavar="N")
+    p.add_argument("--max-seconds", type=float, default=None, metavar="S")
+    p.add_argument("--condense", action="store_true", help="time condensation for timed nets")
+    p.add_argument("--prop", action="append", default=[], metavar="FORMULA",
+                   help="CTL formula to check (repeatable); exit code 1 if one fails")
+    p.add_argument("--no-progress", action="store_true", help="never show a progress bar")
+    p.set_defaults(func=run)
+    return p
+
+
+def _lazy(module: str, what: str) -> Any:
+    import importlib
+
+    try:
+        return importlib.import_module(module)
+    except ImportError as e:
+        raise ReportError(f"{what} needs {module}, which is not available: {e}") from None
+
+
+def run(args: argparse.Namespace) -> int:
+    from .loading import load_model, parse_params
+    from .report import standard_report
+    from .statespace import state_space
+
+    net = load_model(args.model, parse_params(args.param))
+    ss = state_space(net, max_nodes=args.max_nodes, max_arcs=args.max_arcs, max_seconds=args.max_seconds,
+                     condense=args.condense, progress=False if args.no_progress else None)
+    results = []
+    if args.prop:
+        ctl = _lazy("analysis.ctl", "--prop")
+        for text in args.prop:
+            results.append(ctl.check(ss, text))
+    report = standard_report(ss, results)
+
+    if args.format == "text":
+        from .render_text import render_text
+
+        doc = render_text(report, source=args.model)
+    elif args.format == "json":
+        from .render_json import render_json
+
+        doc = render_json(report)
+    else:
+        html = _lazy("analysis.html", "--format html")
+        doc = html.render_html(report, ss, properties=results or None)
+
+    if args.out:
+        write_atomic(args.out, doc)
+        st = report.statistics
+        print(f"{net.name}: {st.nodes} nodes, {st.arcs} arcs, {st.status}"
+              + (f" ({st.stop_reason})" if st.stop_reason else "")
+              + f"; SCC {st.scc_nodes} nodes, {st.scc_arcs} arcs; "
+              f"{len(report.liveness.dead_markings)} dead markings; report written to {args.out}")
+    else:
+        sys.stdout.write(doc)
+
+    # stdout carries the document itself unless --out: then notes go to stderr
+    stream = sys.stdout if (args.out or args.format == "text") else sys.stderr
+    failed = 0
+    for r in results:
+        describe = getattr(r, "describe", None)
+        if (args.out or args.format != "text") and (r.holds or not callable(describe)):
+            print(f"{_formula_text(r)}: {'true' if r.holds else 'false'}", file=stream)
+        if not r.holds:
+            failed += 1
+            print(describe() if callable(describe) else f"counterexample: {getattr(r, 'counterexample', None)}",
+                  file=stream)
+    return 1 if failed else 0
+
+
+def _formula_text(r: Any) -> str:
+    f = getattr(r, "formula", r)
+    return f.text() if callable(getattr(f, "text", None)) else str(f)

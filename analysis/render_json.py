@@ -1,0 +1,105 @@
+"""The standard report as JSON.
+
+Schema (``"schema": "cpn-report/1"``); place and transition instances are
+keyed by their CPN Tools names (``"Module'Name 1"``), in name order::
+
+    {
+      "schema": "cpn-report/1",
+      "net": str,
+      "statistics": {
+        "nodes": int, "arcs": int, "seconds": float,
+        "status": "Full" | "Partial",
+        "stop_reason": null | "max_nodes" | "max_arcs" | "max_seconds"
+                       | "predicate" | "interrupted" | "branching",
+        "scc_nodes": int, "scc_arcs": int, "scc_seconds": float
+      },
+      "boundedness": {
+        "places": {PLACE: {"upper": int, "lower": int,
+                           "upper_multiset": str, "lower_multiset": str}},
+                           # multisets in CPN Tools text: 1`ph(1)++2`ph(3), or "empty"
+        "max_tokens_in_place": int,     # most copies of one colour on one place
+        "max_tokens_per_marking": int   # most tokens in one marking
+      },
+      "home": {"home_markings": [int], "all": bool},
+      "liveness": {"dead_markings": [int],            # node numbers
+                   "dead_transitions": [TRANSITION],
+                   "live_transitions": [TRANSITION]},
+      "fairness": {"transitions": {TRANSITION: "Impartial" | "Fair" | "Just" | "No Fairness"},
+                   "infinite_sequences": bool},
+      "properties": [                                 # only when formulas were checked
+        {"formula": str, "holds": bool,
+         "witness": [int] | null, "counterexample": [int] | null,
+         "path": [str]}                               # binding elements, CPN Tools text
+      ]
+    }
+
+>>> import cpn, json
+>>> from analysis.statespace import state_space
+>>> from analysis.report import standard_report
+>>> top = cpn.Module("Top")
+>>> a = top.place("A", cpn.UNIT, init=[()]); b = top.place("B", cpn.UNIT)
+>>> t = top.transition("T"); _ = top.arc(a, t, None); _ = top.arc(t, b, None)
+>>> d = json.loads(render_json(standard_report(state_space(cpn.Net(top)))))
+>>> d["statistics"]["nodes"], d["liveness"]["dead_markings"], d["boundedness"]["places"]["Top'B 1"]["upper"]
+(2, [2], 1)
+"""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+from .report import StandardReport, property_evidence
+
+__all__ = ["render_json", "report_dict", "SCHEMA"]
+
+SCHEMA = "cpn-report/1"
+
+
+def report_dict(report: StandardReport) -> dict[str, Any]:
+    """The report as plain JSON-ready data (see the module docstring for the schema)."""
+    st = report.statistics
+    b = report.boundedness
+    d: dict[str, Any] = {
+        "schema": SCHEMA,
+        "net": report.net_name,
+        "statistics": {
+            "nodes": st.nodes, "arcs": st.arcs, "seconds": round(st.seconds, 6), "status": st.status,
+            "stop_reason": st.stop_reason, "scc_nodes": st.scc_nodes, "scc_arcs": st.scc_arcs,
+            "scc_seconds": round(st.scc_seconds, 6),
+        },
+        "boundedness": {
+            "places": {
+                name: {"upper": up, "lower": low,
+                       "upper_multiset": b.upper_multiset_text.get(name, ""),
+                       "lower_multiset": b.lower_multiset_text.get(name, "")}
+                for name, (up, low) in b.integer.items()
+            },
+            "max_tokens_in_place": b.max_tokens_in_place,
+            "max_tokens_per_marking": b.max_tokens_per_marking,
+        },
+        "home": {"home_markings": list(report.home.home_markings), "all": report.home.all_nodes},
+        "liveness": {
+            "dead_markings": list(report.liveness.dead_markings),
+            "dead_transitions": list(report.liveness.dead_transitions),
+            "live_transitions": list(report.liveness.live_transitions),
+        },
+        "fairness": {
+            "transitions": dict(report.fairness.per_transition),
+            "infinite_sequences": report.fairness.infinite_sequences,
+        },
+    }
+    if report.properties:
+        d["properties"] = [_property(r) for r in report.properties]
+    return d
+
+
+def _property(r: Any) -> dict[str, Any]:
+    text, holds, witness, counter, path = property_evidence(r)
+    return {"formula": text, "holds": holds, "witness": witness, "counterexample": counter,
+            "path": [repr(be) for be in path]}
+
+
+def render_json(report: StandardReport, indent: int | None = 2) -> str:
+    """The report as a JSON document."""
+    return json.dumps(report_dict(report), indent=indent, ensure_ascii=False) + "\n"

@@ -1,0 +1,298 @@
+"""CPN Tools' standard state-space report, as data: one function per section.
+
+* :func:`statistics` -- nodes, arcs, seconds, Full/Partial; SCC nodes and arcs.
+* :func:`boundedness` -- best integer upper/lower bounds and best upper/lower
+  multiset bounds per place instance, and two totals used for PNML /
+  Model Checking Contest figures: ``max_tokens_in_place`` (the most copies of
+  one colour on one place in any marking: a place of the unfolded net) and
+  ``max_tokens_per_marking`` (the most tokens in one marking).
+* :func:`home_properties` -- the home markings: all nodes of the terminal SCC
+  when there is exactly one, else none.
+* :func:`liveness` -- dead markings; dead transition instances (on no arc);
+  live transition instances (on an arc inside *every* terminal SCC; a terminal
+  SCC that is one dead node makes nothing live).
+* :func:`fairness` -- per transition instance X, the strongest of
+  ``"Impartial"`` (X occurs infinitely often in every infinite occurrence
+  sequence), ``"Fair"`` (... in every infinite sequence in which X is enabled
+  infinitely often), ``"Just"`` (... in every infinite sequence in which X is
+  continuously enabled from some point), else ``"No Fairness"``.  Decided as
+  CPN Tools does, on the SCCs of the graph with X's arcs removed: X is
+  impartial iff that graph has no cycle; fair iff none of its cyclic SCCs
+  contains a node where X is enabled; just iff the part of it where X is
+  enabled everywhere has no cycle.
+
+Transition and place instances appear by their CPN Tools names
+(``Module'Name 1``), in name order.  Timestamps are ignored in bounds.
+
+>>> import cpn
+>>> from analysis.statespace import state_space
+>>> PH = cpn.colours.index("PH", 1, 3)
+>>> p = cpn.var("p", PH)
+>>> top = cpn.Module("Phil")
+>>> think = top.place("Think", PH, init=PH.all()); eat = top.place("Eat", PH)
+>>> take = top.transition("Take"); put = top.transition("Put")
+>>> _ = top.arc(think, take, p); _ = top.arc(take, eat, p)
+>>> _ = top.arc(eat, put, p); _ = top.arc(put, think, p)
+>>> r = standard_report(state_space(cpn.Net(top)))
+>>> r.statistics.nodes, r.statistics.arcs, r.statistics.scc_nodes
+(8, 24, 1)
+>>> r.boundedness.integer["Phil'Eat 1"]
+(3, 0)
+>>> r.home.home_markings == tuple(range(1, 9)), r.liveness.live_transitions
+(True, ("Phil'Put 1", "Phil'Take 1"))
+>>> r.fairness.per_transition
+{"Phil'Put 1": 'Impartial', "Phil'Take 1": 'Impartial'}
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from cpn import MultiSet
+
+from .scc import csr, scc_graph, strongly_connected
+from .statespace import StateSpace
+
+__all__ = [
+    "Statistics",
+    "Boundedness",
+    "HomeProperties",
+    "LivenessProperties",
+    "FairnessProperties",
+    "StandardReport",
+    "statistics",
+    "boundedness",
+    "home_properties",
+    "liveness",
+    "fairness",
+    "standard_report",
+    "property_evidence",
+    "IMPARTIAL",
+    "FAIR",
+    "JUST",
+    "NO_FAIRNESS",
+]
+
+IMPARTIAL = "Impartial"
+FAIR = "Fair"
+JUST = "Just"
+NO_FAIRNESS = "No Fairness"
+
+
+@dataclass(frozen=True)
+class Statistics:
+    nodes: int
+    arcs: int
+    seconds: float
+    status: str
+    scc_nodes: int
+    scc_arcs: int
+    scc_seconds: float
+    stop_reason: str | None = None
+
+
+@dataclass(frozen=True)
+class Boundedness:
+    integer: dict[str, tuple[int, int]]  # place instance -> (upper, lower)
+    upper_multiset: dict[str, MultiSet]
+    lower_multiset: dict[str, MultiSet]
+    max_tokens_in_place: int
+    max_tokens_per_marking: int
+    upper_multiset_text: dict[str, str] = field(default_factory=dict)  # CPN Tools text, e.g. 1`ph(1)++1`ph(2)
+    lower_multiset_text: dict[str, str] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class HomeProperties:
+    home_markings: tuple[int, ...]
+    all_nodes: bool  # every node is a home marking (CPN Tools prints "All")
+
+
+@dataclass(frozen=True)
+class LivenessProperties:
+    dead_markings: tuple[int, ...]
+    dead_transitions: tuple[str, ...]
+    live_transitions: tuple[str, ...]
+    num_transitions: int
+
+
+@dataclass(frozen=True)
+class FairnessProperties:
+    per_transition: dict[str, str]  # transition instance -> IMPARTIAL | FAIR | JUST | NO_FAIRNESS
+    infinite_sequences: bool  # False: the graph has no cycle
+
+
+@dataclass(frozen=True)
+class StandardReport:
+    """The five sections of CPN Tools' standard report (and checked properties, if any)."""
+
+    net_name: str
+    statistics: Statistics
+    boundedness: Boundedness
+    home: HomeProperties
+    liveness: LivenessProperties
+    fairness: FairnessProperties
+    properties: tuple[Any, ...] = field(default=())
+
+
+def statistics(ss: StateSpace) -> Statistics:
+    g = scc_graph(ss)
+    return Statistics(ss.num_nodes, ss.num_arcs, ss.seconds, ss.status, g.num_nodes, g.num_arcs,
+                      g.seconds, ss.stop_reason)
+
+
+def boundedness(ss: StateSpace) -> Boundedness:
+    net = ss.net
+    states = ss._store.states[1:]
+    integer: dict[str, tuple[int, int]] = {}
+    upper: dict[str, MultiSet] = {}
+    lower: dict[str, MultiSet] = {}
+    per_marking = np.zeros(len(states), dtype=np.int64)
+    max_in_place = 0
+    for p in net.places:
+        i = p.index
+        column = [st.marking[i] for st in states]
+        distinct = {id(m): m for m in column}.values()
+        sizes = {id(m): m.size for m in distinct}
+        per_marking += np.fromiter((sizes[id(m)] for m in column), dtype=np.int64, count=len(column))
+        up: dict[Any, int] = {}
+        low: dict[Any, int] | None = None
+        for m in distinct:
+            items = dict(m.items())
+            for v, c in items.items():
+                if c > up.get(v, 0):
+                    up[v] = c
+            if low is None:
+                low = items
+            elif low:
+                low = {v: min(c, items.get(v, 0)) for v, c in low.items() if items.get(v, 0)}
+        if sizes:
+            integer[p.name] = (max(sizes.values()), min(sizes.values()))
+        else:
+            integer[p.name] = (0, 0)
+        upper[p.name] = MultiSet(up)
+        lower[p.name] = MultiSet(low or {})
+        if up:
+            max_in_place = max(max_in_place, max(up.values()))
+    order = sorted(integer)
+    cs = {p.name: p.colour_set for p in net.places}
+    return Boundedness(
+        {k: integer[k] for k in order},
+        {k: upper[k] for k in order},
+        {k: lower[k] for k in order},
+        max_in_place,
+        int(per_marking.max()) if len(per_marking) else 0,
+        {k: _text(upper[k], cs[k]) for k in order},
+        {k: _text(lower[k], cs[k]) for k in order},
+    )
+
+
+def property_evidence(r: Any) -> tuple[str, bool, list[int] | None, list[int] | None, list[Any]]:
+    """``(formula text, holds, witness nodes, counterexample nodes, path)`` of a
+    checked property (an :class:`analysis.ctl.CTLResult` or alike)."""
+    f = getattr(r, "formula", r)
+    text = f.text() if callable(getattr(f, "text", None)) else str(f)
+    holds = bool(getattr(r, "holds", False))
+    kind = getattr(r, "kind", None)
+    nodes = getattr(r, "nodes", None)
+    witness = getattr(r, "witness", None)
+    counter = getattr(r, "counterexample", None)
+    if kind == "witness" and nodes is not None:
+        witness = nodes
+    elif kind == "counterexample" and nodes is not None:
+        counter = nodes
+    witness = None if witness is None else [int(n) for n in witness]
+    counter = None if counter is None else [int(n) for n in counter]
+    return text, holds, witness, counter, list(getattr(r, "path", None) or [])
+
+
+def _text(m: MultiSet, cs: Any) -> str:
+    if not m:
+        return "empty"
+    return m.text(cs.show, cs.key)
+
+
+def home_properties(ss: StateSpace) -> HomeProperties:
+    g = scc_graph(ss)
+    if len(g.terminal) != 1:
+        return HomeProperties((), False)
+    members = tuple(g.members(g.terminal[0]))
+    return HomeProperties(members, len(members) == ss.num_nodes)
+
+
+def liveness(ss: StateSpace) -> LivenessProperties:
+    net = ss.net
+    g = scc_graph(ss)
+    tr = ss.arc_transitions()
+    occurring = set(np.unique(tr).tolist())
+    dead_t = tuple(sorted(t.name for t in net.transitions if t.index not in occurring))
+    comp = np.asarray(g._comp, dtype=np.int64)
+    term = np.zeros(g.num_nodes + 1, dtype=bool)
+    term[list(g.terminal)] = True
+    src = ss.arc_sources()
+    mask = g.inner_arcs() & term[comp[src]]
+    live_t: tuple[str, ...] = ()
+    if len(g.terminal) and mask.any():
+        pairs = np.unique(comp[src][mask] * (len(net.transitions) + 1) + tr[mask])
+        per_t = np.bincount(pairs % (len(net.transitions) + 1), minlength=len(net.transitions) + 1)
+        live_t = tuple(sorted(t.name for t in net.transitions if per_t[t.index] == len(g.terminal)))
+    return LivenessProperties(tuple(ss.dead_markings()), dead_t, live_t, len(net.transitions))
+
+
+def fairness(ss: StateSpace) -> FairnessProperties:
+    net = ss.net
+    g = scc_graph(ss)
+    n = ss.num_nodes
+    inner = g.inner_arcs()
+    src_all = ss.arc_sources()
+    tr_all = ss.arc_transitions()
+    # only arcs inside an SCC of the whole graph can lie on a cycle
+    src = src_all[inner].astype(np.int64)
+    dst = ss.arc_targets()[inner].astype(np.int64)
+    tr = tr_all[inner]
+    infinite = bool(len(src))
+    out: dict[str, str] = {}
+    for t in sorted(net.transitions, key=lambda t: t.name):
+        keep = tr != t.index
+        s, d = src[keep], dst[keep]
+        if not len(s):
+            out[t.name] = IMPARTIAL
+            continue
+        comp, _ = strongly_connected(n, *csr(n, s, d))
+        ca = np.asarray(comp, dtype=np.int64)
+        cyc = ca[s] == ca[d]
+        if not cyc.any():
+            out[t.name] = IMPARTIAL
+            continue
+        enabled = np.zeros(n + 1, dtype=bool)
+        enabled[src_all[tr_all == t.index]] = True
+        cyclic_comp = np.zeros(len(comp) + 1, dtype=bool)
+        cyclic_comp[ca[s[cyc]]] = True
+        if not (cyclic_comp[ca[1:]] & enabled[1:]).any():
+            out[t.name] = FAIR
+            continue
+        both = enabled[s] & enabled[d]
+        s2, d2 = s[both], d[both]
+        if not len(s2):
+            out[t.name] = JUST
+            continue
+        comp2, _ = strongly_connected(n, *csr(n, s2, d2))
+        c2 = np.asarray(comp2, dtype=np.int64)
+        out[t.name] = NO_FAIRNESS if (c2[s2] == c2[d2]).any() else JUST
+    return FairnessProperties(out, infinite)
+
+
+def standard_report(ss: StateSpace, properties: tuple[Any, ...] | list[Any] = ()) -> StandardReport:
+    """All five sections of the standard report for *ss*."""
+    return StandardReport(
+        ss.net.name,
+        statistics(ss),
+        boundedness(ss),
+        home_properties(ss),
+        liveness(ss),
+        fairness(ss),
+        tuple(properties),
+    )

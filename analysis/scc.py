@@ -1,0 +1,223 @@
+"""Strongly connected components of a state space, and the SCC graph.
+
+:func:`scc_graph` runs an iterative Tarjan (no recursion limit) over the
+compact arc arrays of a :class:`~analysis.statespace.StateSpace`.
+Components are numbered from 1 in topological order of the SCC graph, so
+component 1 contains node 1.  As in CPN Tools, the SCC graph has one arc per
+state-space arc whose ends lie in different components (so
+``num_arcs`` may exceed the number of distinct component pairs,
+``num_distinct_arcs``); this is the count CPN Tools reports, e.g. 673 SCC
+arcs for the simple protocol's 182 components.
+
+A component is *terminal* when no arc leaves it, and *trivial* when it is a
+single node with no arc from itself to itself (it lies on no cycle).
+
+>>> import cpn
+>>> from analysis.statespace import state_space
+>>> top = cpn.Module("Loop")
+>>> a = top.place("A", cpn.UNIT, init=[()]); b = top.place("B", cpn.UNIT)
+>>> c = top.place("C", cpn.UNIT)
+>>> t1 = top.transition("T1"); t2 = top.transition("T2"); t3 = top.transition("T3")
+>>> _ = top.arc(a, t1, None); _ = top.arc(t1, b, None)
+>>> _ = top.arc(b, t2, None); _ = top.arc(t2, a, None)
+>>> _ = top.arc(b, t3, None); _ = top.arc(t3, c, None)
+>>> scc = scc_graph(state_space(cpn.Net(top)))
+>>> scc.num_nodes, scc.num_arcs, scc.component(1), scc.members(1)
+(2, 1, 1, [1, 2])
+>>> scc.terminal, scc.trivial, scc.successors(1)
+((2,), (2,), [2])
+"""
+
+from __future__ import annotations
+
+import time as _time
+from collections.abc import Sequence
+from typing import Any
+
+__all__ = ["scc_graph", "SCCGraph", "strongly_connected", "has_cycle"]
+
+
+def strongly_connected(num_nodes: int, starts: Sequence[int], targets: Sequence[int]) -> tuple[list[int], int]:
+    """Iterative Tarjan over a CSR graph on nodes ``1 .. num_nodes``.
+
+    *starts* has length ``num_nodes + 2``; node *v*'s successors are
+    ``targets[starts[v]:starts[v+1]]`` (a target 0 is ignored, a removed arc).
+    Returns ``(comp, count)``: ``comp[v]`` for ``v >= 1`` is the component,
+    numbered ``1 .. count`` in the order Tarjan completes them (a component
+    is completed after every component it reaches: reverse topological order).
+    """
+    index = [0] * (num_nodes + 1)
+    low = [0] * (num_nodes + 1)
+    comp = [0] * (num_nodes + 1)
+    stack: list[int] = []
+    counter = 0
+    ncomp = 0
+    for root in range(1, num_nodes + 1):
+        if index[root]:
+            continue
+        counter += 1
+        index[root] = low[root] = counter
+        stack.append(root)
+        work = [(root, starts[root])]
+        while work:
+            v, i = work[-1]
+            end = starts[v + 1]
+            lv = low[v]
+            descended = False
+            while i < end:
+                w = targets[i]
+                i += 1
+                if not w:
+                    continue
+                if not index[w]:
+                    low[v] = lv
+                    work[-1] = (v, i)
+                    counter += 1
+                    index[w] = low[w] = counter
+                    stack.append(w)
+                    work.append((w, starts[w]))
+                    descended = True
+                    break
+                if not comp[w]:  # w is on the stack
+                    iw = index[w]
+                    if iw < lv:
+                        lv = iw
+            if descended:
+                continue
+            low[v] = lv
+            work.pop()
+            if lv == index[v]:
+                ncomp += 1
+                while True:
+                    w = stack.pop()
+                    comp[w] = ncomp
+                    if w == v:
+                        break
+            if work:
+                u = work[-1][0]
+                if lv < low[u]:
+                    low[u] = lv
+    return comp, ncomp
+
+
+def csr(num_nodes: int, src: Any, dst: Any) -> tuple[list[int], list[int]]:
+    """``(starts, targets)`` for arcs given as two integer arrays (numpy or lists)."""
+    import numpy as np
+
+    src = np.asarray(src, dtype=np.int64)
+    dst = np.asarray(dst, dtype=np.int64)
+    order = np.argsort(src, kind="stable")
+    starts = np.searchsorted(src[order], np.arange(num_nodes + 2))
+    return starts.tolist(), dst[order].tolist()
+
+
+def has_cycle(num_nodes: int, src: Any, dst: Any) -> bool:
+    """Whether the graph with these arcs (nodes ``1 .. num_nodes``) has a cycle
+    (a self-loop counts)."""
+    import numpy as np
+
+    src = np.asarray(src, dtype=np.int64)
+    dst = np.asarray(dst, dtype=np.int64)
+    if not len(src):
+        return False
+    if np.any(src == dst):
+        return True
+    comp, _ = strongly_connected(num_nodes, *csr(num_nodes, src, dst))
+    ca = np.asarray(comp, dtype=np.int64)
+    return bool(np.any(ca[src] == ca[dst]))
+
+
+class SCCGraph:
+    """The SCC graph of a state space (see the module docstring)."""
+
+    def __init__(self, ss: Any, comp: list[int], count: int, seconds: float) -> None:
+        import numpy as np
+
+        self.state_space = ss
+        self.seconds = seconds
+        self.num_nodes = count
+        self._comp = comp
+        members: list[list[int]] = [[] for _ in range(count + 1)]
+        for n in range(1, len(comp)):
+            members[comp[n]].append(n)
+        self._members = members
+        src = ss.arc_sources()
+        dst = ss.arc_targets()
+        ca = np.asarray(comp, dtype=np.int64)
+        cs, cd = ca[src], ca[dst]
+        inner = cs == cd
+        self._inner_arcs = inner  # per arc position: both ends in one component
+        cross = ~inner
+        pairs = np.unique(cs[cross] * (count + 1) + cd[cross]) if cross.any() else np.zeros(0, dtype=np.int64)
+        self.num_distinct_arcs = int(len(pairs))  # distinct (component, component) pairs
+        self.num_arcs = int(cross.sum())  # state-space arcs between components (CPN Tools)
+        succ: list[list[int]] = [[] for _ in range(count + 1)]
+        for p in pairs.tolist():
+            succ[p // (count + 1)].append(p % (count + 1))
+        self._succ = succ
+        has_loop = np.zeros(count + 1, dtype=bool)
+        if inner.any():
+            has_loop[cs[inner]] = True
+        self._cyclic = has_loop  # component contains at least one arc: lies on a cycle
+        self.terminal: tuple[int, ...] = tuple(c for c in range(1, count + 1) if not succ[c])
+        self.trivial: tuple[int, ...] = tuple(
+            c for c in range(1, count + 1) if len(members[c]) == 1 and not has_loop[c]
+        )
+
+    def component(self, n: int) -> int:
+        """The component of node *n*."""
+        self.state_space._check_node(n)
+        return self._comp[n]
+
+    def members(self, c: int) -> list[int]:
+        """The nodes of component *c*, ascending."""
+        self._check(c)
+        return list(self._members[c])
+
+    def successors(self, c: int) -> list[int]:
+        """The components that arcs out of *c* lead to."""
+        self._check(c)
+        return list(self._succ[c])
+
+    def is_terminal(self, c: int) -> bool:
+        self._check(c)
+        return not self._succ[c]
+
+    def is_trivial(self, c: int) -> bool:
+        self._check(c)
+        return len(self._members[c]) == 1 and not self._cyclic[c]
+
+    def components(self) -> range:
+        return range(1, self.num_nodes + 1)
+
+    def inner_arcs(self) -> Any:
+        """Boolean numpy array per arc position: both ends in the same component."""
+        return self._inner_arcs
+
+    def _check(self, c: int) -> None:
+        if not (isinstance(c, int) and 1 <= c <= self.num_nodes):
+            import cpn
+
+            raise cpn.UnknownElementError(f"no component {c!r}; components are 1..{self.num_nodes}")
+
+    def __repr__(self) -> str:
+        return f"<SCC graph: {self.num_nodes} components, {self.num_arcs} arcs, {len(self.terminal)} terminal>"
+
+
+def scc_graph(ss: Any) -> SCCGraph:
+    """The SCC graph of state space *ss* (cached on *ss*)."""
+    cached = getattr(ss, "_scc", None)
+    if cached is not None:
+        return cached
+    t0 = _time.perf_counter()
+    comp, count = strongly_connected(ss.num_nodes, ss.arc_starts(), ss._arcs.dst)
+    # Tarjan completes sinks first: renumber in topological order (node 1's component first)
+    renum = [0] * (count + 1)
+    for c in range(1, count + 1):
+        renum[c] = count + 1 - c
+    comp = [renum[c] for c in comp]
+    comp[0] = 0
+    g = SCCGraph(ss, comp, count, 0.0)
+    g.seconds = _time.perf_counter() - t0
+    ss._scc = g
+    return g

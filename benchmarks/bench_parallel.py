@@ -1,0 +1,143 @@
+"""Partitioned exploration: one process vs the processes backend vs the Ray backend.
+
+    python benchmarks/bench_parallel.py                      # coloured philosophers N=12, 2 partitions
+    python benchmarks/bench_parallel.py --n 10 --partitions 2 3 --runs single inline processes ray
+    python benchmarks/bench_parallel.py --json results.json
+
+Every configuration runs in a fresh Python process (so peak memory is its own):
+
+* ``single``     -- :func:`analysis.state_space` (stores the whole graph, arcs included);
+* ``inline``     -- the partitioned algorithm in one process, one partition, counts only
+                    (the cost of the algorithm itself: digests, out-boxes, rounds);
+* ``processes``  -- spawned worker processes, ``--partitions`` of them;
+* ``ray``        -- a local Ray (``num_cpus`` = cores), one actor per partition.
+
+Reported: wall seconds end to end (start-up included), the exploration seconds
+alone, states/s over the exploration, and peak resident memory (driver plus
+workers; for Ray also its daemons when they can be found).  The partitioned
+runs keep counts only (``keep="counts"``), as a run too large for one machine would.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import subprocess
+import sys
+import time
+
+TARGET = "models.classic.philosophers:coloured"
+
+
+def _rss_hwm_kb(pid: int) -> int:
+    """Peak resident set of a process from /proc (0 if unavailable)."""
+    try:
+        with open(f"/proc/{pid}/status") as f:
+            for line in f:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1])
+    except OSError:
+        pass
+    return 0
+
+
+def run_one(kind: str, n: int, partitions: int) -> dict:
+    from analysis import state_space
+    from analysis.parallel import ModelSpec, partitioned_state_space
+
+    spec = ModelSpec(TARGET, {"n": n})
+    out: dict = {"run": kind, "n": n, "partitions": partitions if kind in ("processes", "ray") else 1}
+    t_all = time.perf_counter()
+    if kind == "single":
+        net = spec.build()
+        t0 = time.perf_counter()
+        ss = state_space(net, progress=False)
+        out.update(nodes=ss.num_nodes, arcs=ss.num_arcs, seconds=time.perf_counter() - t0, startup=t0 - t_all)
+        out["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    elif kind == "inline":
+        r = partitioned_state_space(spec, partitions=1, backend="inline", keep="counts")
+        out.update(nodes=r.nodes, arcs=r.arcs, seconds=r.seconds, startup=r.startup_seconds)
+        out["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    elif kind == "processes":
+        r = partitioned_state_space(spec, partitions=partitions, backend="processes", keep="counts")
+        out.update(nodes=r.nodes, arcs=r.arcs, seconds=r.seconds, startup=r.startup_seconds,
+                   partition_nodes=r.partition_nodes)
+        driver = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+        out["peak_rss_mb"] = (driver + sum(r.peak_rss_kb)) / 1024
+        out["worker_rss_mb"] = [k / 1024 for k in r.peak_rss_kb]
+        out["worker_cpu_s"] = list(r.cpu_seconds)
+    elif kind == "ray":
+        import ray
+
+        from analysis.distributed import RayBackend
+
+        os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
+        t_ray = time.perf_counter()
+        ray.init(num_cpus=os.cpu_count() or 2, include_dashboard=False, log_to_driver=False)
+        out["ray_init"] = time.perf_counter() - t_ray
+        be = RayBackend()
+        r = partitioned_state_space(spec, partitions=partitions, backend=be, keep="counts")
+        out.update(nodes=r.nodes, arcs=r.arcs, seconds=r.seconds, startup=r.startup_seconds + out["ray_init"],
+                   partition_nodes=r.partition_nodes)
+        driver = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+        out["worker_rss_mb"] = [k / 1024 for k in r.peak_rss_kb]
+        out["worker_cpu_s"] = list(r.cpu_seconds)
+        daemons = 0
+        try:  # Ray's own processes on this node (private API: best effort)
+            node = ray._private.worker.global_worker.node
+            for infos in node.all_processes.values():
+                for info in infos:
+                    daemons += _rss_hwm_kb(info.process.pid)
+        except Exception:  # noqa: BLE001
+            daemons = 0
+        out["ray_daemons_rss_mb"] = daemons / 1024
+        out["peak_rss_mb"] = (driver + sum(r.peak_rss_kb) + daemons) / 1024
+        be.close()
+        ray.shutdown()
+    else:
+        raise SystemExit(f"unknown run {kind!r}")
+    out["wall"] = time.perf_counter() - t_all
+    ru = resource.getrusage(resource.RUSAGE_SELF)
+    out["driver_cpu_s"] = ru.ru_utime + ru.ru_stime
+    out["states_per_s"] = out["nodes"] / out["seconds"] if out["seconds"] else float("nan")
+    return out
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--n", type=int, default=12, help="philosophers (default 12)")
+    ap.add_argument("--partitions", type=int, nargs="+", default=[2])
+    ap.add_argument("--runs", nargs="+", default=["single", "inline", "processes", "ray"])
+    ap.add_argument("--json", help="also write the results here")
+    ap.add_argument("--one", help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    if args.one:
+        print(json.dumps(run_one(args.one, args.n, args.partitions[0])))
+        return
+    results = []
+    print(f"coloured philosophers N={args.n} on {os.cpu_count()} cores, load average "
+          f"{os.getloadavg()[0]:.1f} at start")
+    print(f"{'run':<12}{'parts':>6}{'nodes':>8}{'arcs':>9}{'wall s':>9}{'explore s':>11}"
+          f"{'start-up s':>12}{'states/s':>10}{'peak MB':>10}  worker CPU s")
+    for kind in args.runs:
+        for p in (args.partitions if kind in ("processes", "ray") else [1]):
+            cmd = [sys.executable, __file__, "--one", kind, "--n", str(args.n), "--partitions", str(p)]
+            proc = subprocess.run(cmd, capture_output=True, text=True)
+            if proc.returncode != 0:
+                print(f"{kind:<12}{p:>6}  failed:\n{proc.stderr[-2000:]}")
+                continue
+            r = json.loads(proc.stdout.strip().splitlines()[-1])
+            results.append(r)
+            print(f"{kind:<12}{r['partitions']:>6}{r['nodes']:>8}{r['arcs']:>9}{r['wall']:>9.1f}"
+                  f"{r['seconds']:>11.1f}{r['startup']:>12.1f}{r['states_per_s']:>10.0f}{r['peak_rss_mb']:>10.0f}  "
+                  + " ".join(f"{c:.1f}" for c in r.get("worker_cpu_s", [])))
+    print(f"load average {os.getloadavg()[0]:.1f} at end (other work on the machine skews wall times)")
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(results, f, indent=1)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,171 @@
+"""State-space generation, side by side with SNAKES, in one run.
+
+    python benchmarks/bench_statespace.py                 # N = 10, 12, 14 + LimitProtocol
+    python benchmarks/bench_statespace.py --n 10 12 --snakes-seconds 60 --profile
+
+For each model: our CPU states/s (``time.process_time``), SNAKES' states/s
+(``snakes.nets`` + ``StateGraph``, same coloured net), their ratio, and our
+peak memory per stored state including arcs (``tracemalloc`` peak of a
+separate run, divided by the node count).  A SNAKES run that would exceed
+``--snakes-seconds`` is stopped there (its graph is built incrementally) and
+its rate is measured on the states it did reach -- said so in the output.
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import gc
+import io
+import pstats
+import sys
+import time
+import tracemalloc
+
+import cpn
+from analysis import state_space
+
+
+def coloured_philosophers(n: int) -> cpn.Net:
+    ph = cpn.colours.index("PH", 1, n)
+    p = cpn.var("p", ph)
+    top = cpn.Module("Phil")
+    think = top.place("Think", ph, init=ph.all())
+    has_left = top.place("HasLeft", ph)
+    eat = top.place("Eat", ph)
+    fork = top.place("Fork", ph, init=ph.all())
+    tl = top.transition("TakeLeft")
+    top.arc(think, tl, p)
+    top.arc(fork, tl, p)
+    top.arc(tl, has_left, p)
+    tr = top.transition("TakeRight")
+    top.arc(has_left, tr, p)
+    top.arc(fork, tr, lambda p: cpn.ms(ph.succ(p)))
+    top.arc(tr, eat, p)
+    rl = top.transition("Release")
+    top.arc(eat, rl, p)
+    top.arc(rl, think, p)
+    top.arc(rl, fork, lambda p: cpn.ms(p, ph.succ(p)))
+    return cpn.Net(top)
+
+
+def snakes_philosophers(n: int):
+    import snakes.plugins  # noqa: F401
+    from snakes.nets import Expression, MultiArc, PetriNet, Place, Transition, Variable
+
+    net = PetriNet(f"phil{n}")
+    for name, init in (("Think", range(1, n + 1)), ("HasLeft", ()), ("Eat", ()), ("Fork", range(1, n + 1))):
+        net.add_place(Place(name, list(init)))
+    net.add_transition(Transition("TakeLeft"))
+    net.add_input("Think", "TakeLeft", Variable("p"))
+    net.add_input("Fork", "TakeLeft", Variable("p"))
+    net.add_output("HasLeft", "TakeLeft", Variable("p"))
+    net.add_transition(Transition("TakeRight", Expression(f"q == p % {n} + 1")))
+    net.add_input("HasLeft", "TakeRight", Variable("p"))
+    net.add_input("Fork", "TakeRight", Variable("q"))
+    net.add_output("Eat", "TakeRight", Variable("p"))
+    net.add_transition(Transition("Release"))
+    net.add_input("Eat", "Release", Variable("p"))
+    net.add_output("Think", "Release", Variable("p"))
+    net.add_output("Fork", "Release", MultiArc([Variable("p"), Expression(f"p % {n} + 1")]))
+    return net
+
+
+def run_ours(net: cpn.Net) -> tuple[int, int, float]:
+    gc.collect()
+    c0 = time.process_time()
+    ss = state_space(net, progress=False)
+    cpu = time.process_time() - c0
+    return ss.num_nodes, ss.num_arcs, cpu
+
+
+def bytes_per_state(make) -> float:
+    net = make()
+    gc.collect()
+    tracemalloc.start()
+    base = tracemalloc.get_traced_memory()[0]
+    ss = state_space(net, progress=False)
+    peak = tracemalloc.get_traced_memory()[1] - base
+    tracemalloc.stop()
+    return peak / ss.num_nodes
+
+
+def run_snakes(n: int, limit: float) -> tuple[int, float, bool]:
+    """(states, cpu seconds, complete?) -- stops after *limit* CPU seconds."""
+    import warnings
+
+    warnings.filterwarnings("ignore")
+    from snakes.nets import StateGraph
+
+    g = StateGraph(snakes_philosophers(n))
+    c0 = time.process_time()
+    count = 0
+    complete = True
+    for _ in g:  # iterating explores the graph state by state
+        count += 1
+        if time.process_time() - c0 > limit:
+            complete = False
+            break
+    return len(g), time.process_time() - c0, complete
+
+
+def profile(net: cpn.Net, top: int = 18) -> str:
+    pr = cProfile.Profile()
+    pr.enable()
+    state_space(net, progress=False)
+    pr.disable()
+    s = io.StringIO()
+    pstats.Stats(pr, stream=s).sort_stats("tottime").print_stats(top)
+    return s.getvalue()
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--n", type=int, nargs="*", default=[10, 12, 14])
+    ap.add_argument("--snakes-seconds", type=float, default=120.0)
+    ap.add_argument("--no-snakes", action="store_true")
+    ap.add_argument("--no-limit-protocol", action="store_true")
+    ap.add_argument("--profile", action="store_true", help="cProfile our run on the largest N")
+    args = ap.parse_args(argv)
+
+    rows = []
+    for n in args.n:
+        nodes, arcs, cpu = run_ours(coloured_philosophers(n))
+        mem = bytes_per_state(lambda: coloured_philosophers(n))
+        row = {"model": f"philosophers N={n}", "nodes": nodes, "arcs": arcs, "ours_s": cpu,
+               "ours_rate": nodes / cpu, "bytes_per_state": mem}
+        if not args.no_snakes:
+            sn, scpu, complete = run_snakes(n, args.snakes_seconds)
+            row.update(snakes_states=sn, snakes_s=scpu, snakes_rate=sn / scpu, snakes_complete=complete)
+            row["ratio"] = row["ours_rate"] / row["snakes_rate"]
+        rows.append(row)
+        _print_row(row)
+    if not args.no_limit_protocol:
+        try:
+            from models.classic import limit_protocol
+        except ImportError:
+            print("models.classic.limit_protocol not available: skipped")
+        else:
+            nodes, arcs, cpu = run_ours(limit_protocol.net())
+            mem = bytes_per_state(limit_protocol.net)
+            row = {"model": "LimitProtocol (3, 6)", "nodes": nodes, "arcs": arcs, "ours_s": cpu,
+                   "ours_rate": nodes / cpu, "bytes_per_state": mem}
+            rows.append(row)
+            _print_row(row)
+    if args.profile and args.n:
+        print(profile(coloured_philosophers(max(args.n))))
+    return 0
+
+
+def _print_row(r: dict) -> None:
+    line = (f"{r['model']:<22} {r['nodes']:>7} nodes {r['arcs']:>8} arcs | ours {r['ours_s']:7.2f} s CPU "
+            f"{r['ours_rate']:9.0f} states/s, {r['bytes_per_state']:6.0f} B/state")
+    if "snakes_rate" in r:
+        note = "" if r["snakes_complete"] else f" (stopped after {r['snakes_s']:.0f} s at {r['snakes_states']} states)"
+        line += (f" | SNAKES {r['snakes_s']:7.2f} s {r['snakes_rate']:8.0f} states/s{note} | "
+                 f"ratio {r['ratio']:.1f}x")
+    print(line, flush=True)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

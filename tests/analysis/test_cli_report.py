@@ -1,0 +1,85 @@
+"""``cpn report`` (analysis.cli_report)."""
+
+from __future__ import annotations
+
+import json
+import os
+
+import pytest
+
+from analysis import cli_report
+from analysis.cli import main
+
+pytest.importorskip("models.classic.resource_allocation")
+MODEL = "models.classic.resource_allocation:net"
+
+
+def test_text_to_stdout(capsys):
+    assert main(["report", MODEL]) == 0
+    out = capsys.readouterr().out
+    assert "CPN Tools state space report for:" in out and "     Nodes:  13" in out
+
+
+def test_json_to_file_with_summary(tmp_path, capsys):
+    path = tmp_path / "r.json"
+    assert main(["report", MODEL, "--format", "json", "--out", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "13 nodes, 20 arcs, Full" in out and str(path) in out
+    d = json.loads(path.read_text())
+    assert d["statistics"]["nodes"] == 13 and d["liveness"]["dead_markings"] == []
+    assert [p for p in os.listdir(tmp_path) if p.startswith(".cpn-report-")] == []
+
+
+def test_params_and_limits(capsys):
+    pytest.importorskip("models.classic.limit_protocol")
+    assert main(["report", "models.classic.limit_protocol:net", "--param", "limit=2", "--param", "packets=1",
+                 "--format", "json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert (d["statistics"]["nodes"], d["statistics"]["arcs"]) == (26, 53)
+    assert main(["report", "models.classic.limit_protocol:net", "--max-nodes", "5", "--format", "json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["statistics"]["status"] == "Partial" and d["statistics"]["nodes"] <= 5
+
+
+def test_prop_failure_exit_code_and_counterexample(tmp_path, capsys):
+    pytest.importorskip("analysis.ctl")
+    pytest.importorskip("models.classic.simple_protocol")
+    rc = main(["report", "models.classic.simple_protocol:net", "--prop", "EF dead", "--prop", "AG not dead",
+               "--format", "json", "--out", str(tmp_path / "r.json")])
+    out = capsys.readouterr().out
+    assert rc == 1
+    assert "EF" in out and "true" in out
+    assert "Counterexample" in out
+
+
+def test_prop_holds(capsys):
+    pytest.importorskip("analysis.ctl")
+    assert main(["report", MODEL, "--prop", "AG not dead"]) == 0
+    assert "Properties" in capsys.readouterr().out
+
+
+def test_bad_model_is_a_clear_error(capsys):
+    assert main(["report", "no.such.module:net"]) == 2
+    assert "cannot import" in capsys.readouterr().err
+
+
+def test_devices_are_written_not_replaced(tmp_path):
+    if not os.path.exists(os.devnull) or os.path.isfile(os.devnull):
+        pytest.skip("no null device")
+    before = os.stat(os.devnull)
+    cli_report.write_atomic(os.devnull, "x")
+    assert not os.path.isfile(os.devnull) and os.stat(os.devnull).st_rdev == before.st_rdev
+
+
+def test_atomic_write_keeps_old_report(tmp_path, monkeypatch):
+    path = tmp_path / "r.txt"
+    path.write_text("old report")
+
+    def boom(src, dst):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli_report.os, "replace", boom)
+    with pytest.raises(KeyboardInterrupt):
+        cli_report.write_atomic(str(path), "new")
+    assert path.read_text() == "old report"
+    assert os.listdir(tmp_path) == ["r.txt"]
