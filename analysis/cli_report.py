@@ -47,6 +47,8 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--condense", action="store_true", help="time condensation for timed nets")
     p.add_argument("--prop", action="append", default=[], metavar="FORMULA",
                    help="CTL formula to check (repeatable); exit code 1 if one fails")
+    p.add_argument("--no-model-properties", action="store_true",
+                   help="do not check the properties the model declares (cpn.Net(properties=...))")
     p.add_argument("--no-progress", action="store_true", help="never show a progress bar")
     p.set_defaults(func=run)
     return p
@@ -70,10 +72,16 @@ def run(args: argparse.Namespace) -> int:
     ss = state_space(net, max_nodes=args.max_nodes, max_arcs=args.max_arcs, max_seconds=args.max_seconds,
                      condense=args.condense, progress=False if args.no_progress else None)
     results = []
-    if args.prop:
+    names: list[str | None] = []
+    claimed = {} if args.no_model_properties else dict(getattr(net, "properties", {}) or {})
+    if args.prop or claimed:
         ctl = _lazy("analysis.ctl", "--prop")
-        for text in args.prop:
+        for name, text in claimed.items():
             results.append(ctl.check(ss, text))
+            names.append(name)
+        for text in args.prop or ():
+            results.append(ctl.check(ss, text))
+            names.append(None)
     report = standard_report(ss, results)
 
     if args.format == "text":
@@ -101,10 +109,13 @@ def run(args: argparse.Namespace) -> int:
     # stdout carries the document itself unless --out: then notes go to stderr
     stream = sys.stdout if (args.out or args.format == "text") else sys.stderr
     failed = 0
-    for r in results:
+    for name, r in zip(names, results):
         describe = getattr(r, "describe", None)
+        label = f"{name}: {_formula_text(r)}" if name else _formula_text(r)
         if (args.out or args.format != "text") and (r.holds or not callable(describe)):
-            print(f"{_formula_text(r)}: {'true' if r.holds else 'false'}", file=stream)
+            print(f"{label}: {'true' if r.holds else 'false'}", file=stream)
+        elif name and not r.holds:
+            print(f"{name}:", file=stream)
         if not r.holds:
             failed += 1
             print(describe() if callable(describe) else f"counterexample: {getattr(r, 'counterexample', None)}",

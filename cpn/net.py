@@ -64,6 +64,10 @@ class Net:
         Check every produced token against its place's colour set (default).
     name:
         A name for reports (defaults to the top module's name).
+    properties:
+        Named properties the model claims, as formula texts (``{"safe":
+        'AG not marked("Top\'Unsafe 1")'}``, the grammar of ``docs/ctl.md``).
+        The engine only keeps them; ``cpn report`` checks them.
     """
 
     def __init__(
@@ -72,9 +76,14 @@ class Net:
         declarations: Iterable[Var] = (),
         check_colours: bool = True,
         name: str | None = None,
+        properties: Mapping[str, str] | None = None,
     ) -> None:
         self.top = top
         self.name = name or top.name
+        self.properties: dict[str, str] = dict(properties or {})
+        for k, v in self.properties.items():
+            if not isinstance(k, str) or not isinstance(v, str):
+                raise ModelError(f"net {self.name}: properties must map names to formula texts, got {k!r}: {v!r}")
         flat = flatten(top)
         self._flat = flat
         globals_ = {v.name: v for v in declarations}

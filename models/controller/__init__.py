@@ -72,7 +72,9 @@ def net(fault: Optional[str] = None, timed: bool = False, buffer_size: Optional[
                       latency_us=latency_us, estop=estop, following_error=following_error,
                       step_mm=step_mm, config=config)
     top = build(cfg, RobotContext(cfg), modules)  # type: ignore[arg-type]
-    return cpn.Net(top, name="RobotController")
+    from .properties import properties
+
+    return cpn.Net(top, name="RobotController", properties=None if cfg.timed else properties(cfg.buffer_size))
 
 
 def timed_net(latency_us: Optional[int] = None, **kw: object) -> cpn.Net:

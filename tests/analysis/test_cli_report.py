@@ -83,3 +83,33 @@ def test_atomic_write_keeps_old_report(tmp_path, monkeypatch):
         cli_report.write_atomic(str(path), "new")
     assert path.read_text() == "old report"
     assert os.listdir(tmp_path) == ["r.txt"]
+
+
+def test_model_declared_properties_are_checked(tmp_path, capsys):
+    """Properties a model declares with cpn.Net(properties=...) are checked by
+    `cpn report`; a failing one gives exit code 1 and its counterexample."""
+    from analysis import cli
+
+    model = tmp_path / "claims.py"
+    model.write_text(
+        "import cpn\n"
+        "def net(claim='AG not dead'):\n"
+        "    top = cpn.Module('Top')\n"
+        "    a = top.place('A', cpn.UNIT, init=[()])\n"
+        "    b = top.place('B', cpn.UNIT)\n"
+        "    t = top.transition('T')\n"
+        "    top.arc(a, t); top.arc(t, b)\n"
+        "    return cpn.Net(top, properties={'claim': claim})\n"
+    )
+    out = tmp_path / "r.json"
+    code = cli.main(["report", str(model), "--format", "json", "--out", str(out), "--no-progress"])
+    captured = capsys.readouterr().out
+    assert code == 1
+    assert "claim:" in captured and "Counterexample" in captured
+    code = cli.main(["report", str(model), "--param", "claim='EF marked(\"Top\\'B 1\")'", "--format", "json",
+                     "--out", str(out), "--no-progress"])
+    assert code == 0
+    assert "claim: EF" in capsys.readouterr().out
+    code = cli.main(["report", str(model), "--no-model-properties", "--format", "json", "--out", str(out),
+                     "--no-progress"])
+    assert code == 0
