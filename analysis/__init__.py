@@ -1,11 +1,30 @@
-"""Analysis over compiled nets: state spaces, SCC graphs, the standard report, queries.
+"""Analysis over compiled nets: state spaces, SCC graphs, the standard report,
+queries, CTL, reports, drawings, performance statistics, partitioned exploration.
 
 Everything here is a free function over a :class:`cpn.Net` or a
 :class:`StateSpace` (networkx style); the names below are re-exported from
 :mod:`analysis.statespace`, :mod:`analysis.scc`, :mod:`analysis.report`,
-:mod:`analysis.queries`, :mod:`analysis.render_text` and
-:mod:`analysis.render_json`.
+:mod:`analysis.queries`, :mod:`analysis.render_text`,
+:mod:`analysis.render_json`, :mod:`analysis.ctl`, :mod:`analysis.html`,
+:mod:`analysis.draw`, :mod:`analysis.export`, :mod:`analysis.performance`,
+:mod:`analysis.parallel` and :mod:`analysis.distributed`.  Heavy libraries
+(graphviz, matplotlib, ray) are imported only when used.
 """
+
+from .ctl import CTLError, CTLResult, check, parse
+from .distributed import distributed_state_space
+from .draw import net_svg, show_net, show_state_space, state_space_svg
+from .export import scc_to_networkx, to_dot, to_networkx
+from .html import render_html, write_html
+from .parallel import ModelSpec, PartitionedResult, partitioned_state_space
+from .performance import (
+    ConfidenceInterval,
+    PerformanceReport,
+    Replications,
+    confidence_interval,
+    performance_report,
+    replicate,
+)
 
 from .queries import (
     NoPathError,
@@ -79,4 +98,31 @@ __all__ = [
     "nodes_in_path",
     "replay",
     "NoPathError",
+    # CTL
+    "check",
+    "parse",
+    "CTLResult",
+    "CTLError",
+    # reports, drawings, exports
+    "render_html",
+    "write_html",
+    "net_svg",
+    "state_space_svg",
+    "show_net",
+    "show_state_space",
+    "to_networkx",
+    "scc_to_networkx",
+    "to_dot",
+    # performance
+    "replicate",
+    "Replications",
+    "performance_report",
+    "PerformanceReport",
+    "confidence_interval",
+    "ConfidenceInterval",
+    # partitioned and distributed exploration
+    "partitioned_state_space",
+    "distributed_state_space",
+    "ModelSpec",
+    "PartitionedResult",
 ]

@@ -142,7 +142,7 @@ class RayBackend(Backend):
         for a in self.pool:
             try:
                 ray.kill(a)
-            except Exception:  # an actor that is already gone  # noqa: BLE001
+            except Exception:  # noqa: BLE001, S110 -- an actor that is already gone
                 pass
         self.pool, self.actors = [], []
 

@@ -63,23 +63,23 @@ from cpn.multiset import MultiSet
 from .loading import ModelLoadError, load_model
 
 __all__ = [
+    "Backend",
+    "InlineBackend",
     "ModelSpec",
     "ModelSpecError",
     "PartitionError",
-    "partitioned_state_space",
-    "PartitionedResult",
-    "PartitionWorker",
     "PartitionHost",
-    "Backend",
-    "InlineBackend",
+    "PartitionWorker",
+    "PartitionedResult",
+    "Partitioner",
     "ProcessBackend",
     "canonical_bytes",
-    "encode_batch",
     "decode_batch",
-    "value_retyper",
-    "state_digest",
+    "encode_batch",
     "partition_of",
-    "Partitioner",
+    "partitioned_state_space",
+    "state_digest",
+    "value_retyper",
 ]
 
 KEEP_OPTIONS = ("counts", "states", "graph")
@@ -194,7 +194,7 @@ class ModelSpec:
         return f"{self.target}({args})"
 
     @classmethod
-    def parse(cls, text: str) -> "ModelSpec":
+    def parse(cls, text: str) -> ModelSpec:
         """``"pkg.mod:attr(n=3, limit=2)"`` (the :func:`str` form) -> a ModelSpec.
 
         >>> ModelSpec.parse("models.classic.limit_protocol:net(limit=2, packets=1)").params
@@ -549,7 +549,7 @@ class PartitionWorker:
 
     def commit(self) -> int:
         """Accept the round: the expanded frontier, its arcs, and the new states."""
-        self.expanded = self._p_upto if self._p_upto > self.expanded else self.expanded
+        self.expanded = max(self.expanded, self._p_upto)
         self.arcs += self._p_arcs
         self.dead.extend(self._p_dead)
         self.graph.extend(self._p_graph)
@@ -637,10 +637,10 @@ class Backend:
     def close(self) -> None:
         pass
 
-    def __enter__(self) -> "Backend":
+    def __enter__(self) -> Backend:
         return self
 
-    def __exit__(self, *exc: Any) -> None:
+    def __exit__(self, *exc: object) -> None:
         self.close()
 
 
@@ -709,7 +709,7 @@ def _process_main(conn: Any) -> None:
             conn.send((True, result))
         except KeyboardInterrupt:
             return
-        except BaseException as e:  # reported to the coordinator, which raises PartitionError
+        except BaseException as e:  # noqa: BLE001 -- reported to the coordinator as a PartitionError
             conn.send((False, _error_text(e)))
 
 
@@ -884,7 +884,7 @@ class PartitionedResult:
                     order.extend((pi, k) for k in range(ls[L], ls[L + 1]))
         self._node_order = order
         self.states = [g[pi]["states"][k] for pi, k in order]
-        self.dead_states = [g[pi]["states"][k] for pi, p in enumerate(g) for k in p["dead"]]
+        self.dead_states = [p["states"][k] for pi, p in enumerate(g) for k in p["dead"]]
 
     def state_space(self) -> Any:
         """The gathered graph as an :class:`analysis.StateSpace` (needs ``keep="graph"``).

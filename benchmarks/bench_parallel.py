@@ -124,7 +124,7 @@ def main(argv: list[str] | None = None) -> None:
     for kind in args.runs:
         for p in (args.partitions if kind in ("processes", "ray") else [1]):
             cmd = [sys.executable, __file__, "--one", kind, "--n", str(args.n), "--partitions", str(p)]
-            proc = subprocess.run(cmd, capture_output=True, text=True)
+            proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
             if proc.returncode != 0:
                 print(f"{kind:<12}{p:>6}  failed:\n{proc.stderr[-2000:]}")
                 continue

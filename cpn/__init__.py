@@ -35,6 +35,8 @@ from .module import Arc, Module, Place, Substitution, Transition
 from .multiset import MultiSet, TimedMultiSet, empty, ms
 from .net import Net
 from .state import BindingElement, PlaceInstance, State, TransitionInstance
+from .simulator import RunResult, SimulationError, Simulator
+from . import monitors
 
 __version__ = "0.1.0"
 
@@ -77,5 +79,9 @@ __all__ = [
     "BindingElement",
     "PlaceInstance",
     "TransitionInstance",
+    "Simulator",
+    "RunResult",
+    "SimulationError",
+    "monitors",
     "__version__",
 ]

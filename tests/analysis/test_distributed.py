@@ -11,9 +11,14 @@ import pytest
 
 ray = pytest.importorskip("ray", reason="Ray is not installed (pip install 'ray>=2.9', the 'distributed' extra)")
 
-from analysis import state_space  # noqa: E402
-from analysis.distributed import RayBackend, distributed_state_space  # noqa: E402
-from analysis.parallel import ModelSpec, ModelSpecError, PartitionError, partitioned_state_space  # noqa: E402
+from analysis import state_space
+from analysis.distributed import RayBackend, distributed_state_space
+from analysis.parallel import (
+    ModelSpec,
+    ModelSpecError,
+    PartitionError,
+    partitioned_state_space,
+)
 
 MODELS = {
     "philosophers6": ModelSpec("models.classic.philosophers:coloured", {"n": 6}),

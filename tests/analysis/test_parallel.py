@@ -138,7 +138,7 @@ def test_partial_on_max_nodes(processes, backend):
     spec = MODELS["simple_protocol"]
     be = processes if backend == "processes" else backend
     r = partitioned_state_space(spec, partitions=2, backend=be, max_nodes=100, keep="graph")
-    nodes, arcs, states, dead, ref = reference(spec)
+    _, _, states, _, ref = reference(spec)
     assert (r.status, r.stop_reason) == ("Partial", "max_nodes")
     assert 0 < r.nodes <= 100 and r.expanded < r.nodes
     assert set(r.states) <= states
