@@ -6,16 +6,25 @@ the SCARA, HP6 and MH12, metres for the Puma 560.
 
 HP6 mastering pose
 ------------------
-The HP6 table is used exactly as given (no joint offsets, ``d_R = -635``,
+The HP6 D-H table is used exactly as given (no joint offsets, ``d_R = -635``,
 ``d_T = -95``).  At the mastering pose ``q0 = (0, -90, 0, 0, -90, 0)`` degrees it
 puts the flange centre at ``(785, 0, 630)`` mm with the tool z-axis pointing
-straight down (``R = diag(1, -1, -1)``), which is what the reference states;
-no offset or sign change was needed.  Note what this implies: joint zero of
-this *model* is not the controller's pulse zero -- at ``q = 0`` the lower arm
-points down (frame 2 at ``(150, 0, -570)``) and the tool centre is at
-``(875, 0, -730)``.  A controller whose mastering pose reads all zeros differs
-from this model by ``-90`` degrees on L and B; convert at that interface rather
-than here, so the paper's numbers and the table stay comparable.
+straight down (``R = diag(1, -1, -1)``), as the reference states: no offset or
+sign change of ``d`` was needed.
+
+The table's joint *ranges*, however, do not fit this model's joint zero
+literally: B = -90 deg is outside ``-45 .. 225`` and L = -90 deg sits exactly on
+its lower limit, so read as model ranges they would forbid the reference's own
+mastering pose.  They are the datasheet's ranges in controller coordinates.
+In the model, L = -90 is the lower arm upright and increasing L tilts it
+forward (as the controller's L+), and B = 0 is the tool along the forearm;
+with controller ``L_c = L + 90`` and ``B_c = -B`` (B+ of the controller bends
+the wrist down, the model's B+ bends it up) the mastering pose is
+``(0, 0, 0, 0, 90, 0)`` in controller terms, inside every range.  ``hp6()``
+therefore uses by default (``ranges="model"``) the table's ranges mapped to
+model coordinates: L ``-180 .. 65``, B ``-225 .. 45``, the others unchanged.
+The sign of B is inferred from that consistency argument, not from a Yaskawa
+document; ``hp6(ranges="table")`` gives the table's numbers literally.
 
 The joint ranges are those of the tables.  Where the reference gives none
 (MH12, Puma 560) the values are typical published ones and are marked as such
@@ -34,9 +43,10 @@ array([[  1.,   0.,   0., 785.],
 from __future__ import annotations
 
 import math
-from typing import Literal, Sequence
+from collections.abc import Sequence
+from typing import Literal
 
-import numpy as np
+import numpy as np  # noqa: F401 -- the doctests use it
 from numpy.typing import ArrayLike
 
 from .kinematics import Link, SerialArm
@@ -116,21 +126,36 @@ def scara(
     return SerialArm("scara", links, "standard", base=base, tool=tool)
 
 
-def hp6(base: ArrayLike | None = None, tool: ArrayLike | None = None) -> SerialArm:
+def hp6(
+    ranges: Literal["model", "table"] = "model",
+    base: ArrayLike | None = None,
+    tool: ArrayLike | None = None,
+) -> SerialArm:
     """Yaskawa Motoman HP6 (mm), axes S, L, U, R, B, T; base frame at L-axis height.
 
-    The table of the reference as given; see the module docstring for the
-    mastering pose ``HP6_MASTERING_DEG``.
+    The D-H table of the reference as given.  ``ranges="model"`` (default)
+    maps the table's joint ranges to this model's joint zero (L ``-180 .. 65``,
+    B ``-225 .. 45``); ``"table"`` takes them literally.  See the module
+    docstring and ``HP6_MASTERING_DEG``.
 
     >>> hp6().n, [link.name for link in hp6().links]
     (6, ['S', 'L', 'U', 'R', 'B', 'T'])
+    >>> q0 = np.radians(HP6_MASTERING_DEG)
+    >>> hp6().within_limits(q0), hp6(ranges="table").within_limits(q0)
+    (True, False)
     """
+    if ranges == "table":
+        table = ((-170, 170), (-90, 155), (-175, 250), (-180, 180), (-45, 225), (-360, 360))
+    elif ranges == "model":
+        table = ((-170, 170), (-180, 65), (-175, 250), (-180, 180), (-225, 45), (-360, 360))
+    else:
+        raise ValueError(f"ranges must be 'model' or 'table', got {ranges!r}")
     return _dh_arm(
         "hp6",
         a=(150.0, 570.0, 155.0, 0.0, 0.0, 0.0),
         alpha_deg=(-90.0, -180.0, -90.0, 90.0, -90.0, 180.0),
         d=(0.0, 0.0, 0.0, -635.0, 0.0, -95.0),
-        ranges_deg=((-170, 170), (-90, 155), (-175, 250), (-180, 180), (-45, 225), (-360, 360)),
+        ranges_deg=table,
         names=("S", "L", "U", "R", "B", "T"),
         base=base,
         tool=tool,

@@ -15,7 +15,11 @@ lengths in whatever unit the D-H table uses.
 Forward kinematics is vectorised over leading axes of ``q`` without a Python
 loop over poses: the pose is kept as four column vectors of shape ``(3, N)``
 and each link multiplies them by its joint screw ``Rz(theta) Tz(d)`` and by a
-constant matrix (the links' fixed parts, the base and the tool merged).
+constant matrix (the links' fixed parts, the base and the tool merged).  The
+poses go through in blocks of ``_CHUNK`` (small temporaries), big batches on
+all cores (numpy releases the GIL), and ``cos``/``sin`` come from one
+vectorised ``tan`` of the half angle.  A single pose multiplies stacked 4x4
+matrices instead.
 
 >>> import numpy as np
 >>> arm = SerialArm("planar2", [Link(1.0, 0.0), Link(1.0, 0.0)])
@@ -29,8 +33,11 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
+from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
-from typing import Any, Literal, Sequence
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -50,7 +57,10 @@ FloatArray = NDArray[np.float64]
 Convention = Literal["standard", "modified", "mdh-beta"]
 CONVENTIONS: tuple[str, ...] = ("standard", "modified", "mdh-beta")
 
-_CHUNK = 4096  # poses per block in the vectorised chain (fits in L2 cache)
+_CHUNK = 2048  # poses per block: temporaries stay small (cache, no mmap per array)
+_PARALLEL_MIN = 16 * _CHUNK  # below this many poses, one thread
+_MAX_THREADS = 8
+_SMALL = 64  # up to this many poses fkine_all multiplies stacked 4x4 matrices
 
 
 @dataclass(frozen=True)
@@ -130,9 +140,27 @@ class Link:
         """True for a revolute joint."""
         return self.kind == "R"
 
-    def replace(self, **changes: Any) -> "Link":
+    def replace(self, **changes: Any) -> Link:
         """A copy with some fields changed (like ``attrs.evolve``)."""
         return dataclasses.replace(self, **changes)
+
+
+def _cos_sin(theta: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """``cos`` and ``sin`` from one ``tan`` of the half angle.
+
+    ``t = tan(theta / 2)``, ``cos = (1 - t^2) / (1 + t^2)``, ``sin = 2 t / (1 + t^2)``:
+    numpy's float64 ``tan`` is vectorised (SIMD) where ``cos``/``sin`` are not,
+    so this is several times faster on big arrays, and accurate to about 1 ulp
+    (at ``theta = pi``, ``t`` is about 1.6e16 and the formulas still give -1, 1.2e-16).
+
+    >>> c, s = _cos_sin(np.array([0.0, 0.5, np.pi, -2.0]))
+    >>> bool(np.allclose(c, np.cos([0.0, 0.5, np.pi, -2.0]), rtol=0, atol=1e-15))
+    True
+    """
+    t = np.tan(0.5 * theta)
+    t2 = t * t
+    inv = 1.0 / (1.0 + t2)
+    return (1.0 - t2) * inv, 2.0 * t * inv
 
 
 def _snap(x: float) -> float:
@@ -269,11 +297,15 @@ class SerialArm:
         link = self._links[i]
         return f"joint {i + 1} ({link.name})" if link.name else f"joint {i + 1}"
 
-    def replace(self, **changes: Any) -> "SerialArm":
+    def replace(self, **changes: Any) -> SerialArm:
         """A new arm with some of ``name, links, convention, base, tool`` changed."""
-        kw: dict[str, Any] = dict(
-            name=self._name, links=self._links, convention=self._convention, base=self._base, tool=self._tool
-        )
+        kw: dict[str, Any] = {
+            "name": self._name,
+            "links": self._links,
+            "convention": self._convention,
+            "base": self._base,
+            "tool": self._tool,
+        }
         unknown = set(changes) - set(kw)
         if unknown:
             raise TypeError(f"SerialArm.replace got unknown fields {sorted(unknown)}, expected some of {sorted(kw)}")
@@ -302,7 +334,10 @@ class SerialArm:
         consts += [parts[i][1] @ parts[i + 1][0] for i in range(n - 1)]
         consts.append(parts[-1][1] @ self._tool)
         self._consts = [np.ascontiguousarray(M) for M in consts]
+        self._stacked = np.array(consts[1:])
         self._parts = parts
+        self._lefts = np.array([p[0] for p in parts])
+        self._rights = np.array([p[1] for p in parts])
         rev = np.array([link.revolute for link in self._links])
         self._rev = rev
         self._offset = np.array([link.offset for link in self._links])
@@ -326,7 +361,8 @@ class SerialArm:
         v = qT + self._offset[:, None]
         theta = np.where(self._rev[:, None], v, self._thconst[:, None])
         d = np.where(self._rev[:, None], self._dconst[:, None], v)
-        return np.cos(theta), np.sin(theta), d
+        c, s = _cos_sin(theta)
+        return c, s, d
 
     @staticmethod
     def _mul_const(W: FloatArray, M: FloatArray) -> None:
@@ -371,19 +407,42 @@ class SerialArm:
         self._store(W, out)
 
     def _fk_single(self, q: FloatArray) -> FloatArray:
+        """One pose: ``M_0 (J_1 M_1) ... (J_n M_n)`` with all ``J_i M_i`` built at once."""
+        v = q + self._offset
+        theta = np.where(self._rev, v, self._thconst)
+        c, s = np.cos(theta)[:, None], np.sin(theta)[:, None]
+        d = np.where(self._rev, self._dconst, v)[:, None]
+        M = self._stacked  # (n, 4, 4): M_1 ... M_n
+        JM = np.empty_like(M)
+        JM[:, 0] = c * M[:, 0] - s * M[:, 1]
+        JM[:, 1] = s * M[:, 0] + c * M[:, 1]
+        JM[:, 2] = M[:, 2] + d * M[:, 3]
+        JM[:, 3] = M[:, 3]
         T = self._consts[0]
-        rev = self._rev
         for i in range(self.n):
-            if rev[i]:
-                th = q[i] + self._offset[i]
-                d = self._dconst[i]
-            else:
-                th = self._thconst[i]
-                d = q[i] + self._offset[i]
-            c, s = math.cos(th), math.sin(th)
-            J = np.array([[c, -s, 0.0, 0.0], [s, c, 0.0, 0.0], [0.0, 0.0, 1.0, d], [0.0, 0.0, 0.0, 1.0]])
-            T = T @ J @ self._consts[i + 1]
+            T = T.dot(JM[i])  # ndarray.dot is about twice as fast as @ on 4x4
         return T
+
+    def _blocks(self, N: int, work: Any) -> None:
+        """Run ``work(lo, hi)`` over blocks of ``_CHUNK`` poses, on all cores for big ``N``.
+
+        numpy releases the GIL inside its loops, so threads scale on the
+        transcendental and elementwise work that dominates the chain.
+        """
+        def run(lo: int, hi: int) -> None:
+            for start in range(lo, hi, _CHUNK):
+                work(start, min(start + _CHUNK, hi))
+
+        workers = min(os.cpu_count() or 1, _MAX_THREADS)
+        if N < _PARALLEL_MIN or workers < 2:
+            run(0, N)
+            return
+        # one contiguous share per thread, each a multiple of the block size
+        share = -(-N // (workers * _CHUNK)) * _CHUNK
+        bounds = [(lo, min(lo + share, N)) for lo in range(0, N, share)]
+        with ThreadPoolExecutor(max_workers=len(bounds)) as pool:
+            for future in [pool.submit(run, lo, hi) for lo, hi in bounds]:
+                future.result()
 
     def fkine(self, q: ArrayLike) -> FloatArray:
         """Pose of the tool, ``base @ A_1(q_1) ... A_n(q_n) @ tool``.
@@ -411,10 +470,33 @@ class SerialArm:
         flat = qa.reshape(-1, self.n)
         N = flat.shape[0]
         out = np.empty((N, 4, 4))
-        for lo in range(0, N, _CHUNK):
-            hi = min(lo + _CHUNK, N)
+
+        def work(lo: int, hi: int) -> None:
             self._fk_block(np.ascontiguousarray(flat[lo:hi].T), out[lo:hi])
+
+        self._blocks(N, work)
         return out.reshape(lead + (4, 4))
+
+    def _fk_all_small(self, flat: FloatArray) -> FloatArray:
+        """Frames for a few poses: link matrices stacked, then chained with matmul."""
+        N, n = flat.shape
+        v = flat + self._offset
+        theta = np.where(self._rev, v, self._thconst)
+        c, s = _cos_sin(theta)
+        J = np.zeros((N, n, 4, 4))
+        J[..., 0, 0] = c
+        J[..., 1, 1] = c
+        J[..., 0, 1] = -s
+        J[..., 1, 0] = s
+        J[..., 2, 2] = 1.0
+        J[..., 3, 3] = 1.0
+        J[..., 2, 3] = np.where(self._rev, self._dconst, v)
+        A = self._lefts @ J @ self._rights
+        out = np.empty((N, n + 1, 4, 4))
+        out[:, 0] = self._base
+        for i in range(n):
+            out[:, i + 1] = out[:, i] @ A[:, i]
+        return out
 
     def fkine_all(self, q: ArrayLike) -> FloatArray:
         """Frames of every link: ``base``, ``base @ A_1``, ..., ``base @ A_1 ... A_n``.
@@ -437,9 +519,11 @@ class SerialArm:
         lead = qa.shape[:-1]
         flat = qa.reshape(-1, self.n)
         N = flat.shape[0]
+        if N <= _SMALL:
+            return self._fk_all_small(flat).reshape(lead + (self.n + 1, 4, 4))
         out = np.empty((N, self.n + 1, 4, 4))
-        for lo in range(0, N, _CHUNK):
-            hi = min(lo + _CHUNK, N)
+
+        def work(lo: int, hi: int) -> None:
             qT = np.ascontiguousarray(flat[lo:hi].T)
             c, s, d = self._screw(qT)
             W = self._start(self._base, hi - lo)
@@ -449,6 +533,8 @@ class SerialArm:
                 self._mul_joint(W, c[i], s[i], d[i])
                 self._mul_const(W, right)
                 self._store(W, out[lo:hi, i + 1])
+
+        self._blocks(N, work)
         return out.reshape(lead + (self.n + 1, 4, 4))
 
     # ----------------------------------------------------------- Jacobians
@@ -473,11 +559,20 @@ class SerialArm:
         F = self.fkine_all(qa)
         pe = (F[..., -1, :, :] @ self._tool)[..., :3, 3]
         axes = F[..., 1:, :, :] if self._convention == "modified" else F[..., :-1, :, :]
-        z = axes[..., :3, 2]  # (..., n, 3)
-        o = axes[..., :3, 3]
-        lin = np.where(self._rev[:, None], np.cross(z, pe[..., None, :] - o), z)
-        ang = np.where(self._rev[:, None], z, 0.0)
-        return np.concatenate([np.swapaxes(lin, -1, -2), np.swapaxes(ang, -1, -2)], axis=-2)
+        z = axes[..., :3, 2]  # (..., n, 3): joint axes
+        r = pe[..., None, :] - axes[..., :3, 3]  # from a point on each axis to the tool centre
+        zx, zy, zz = z[..., 0], z[..., 1], z[..., 2]
+        rx, ry, rz = r[..., 0], r[..., 1], r[..., 2]
+        J = np.empty(qa.shape[:-1] + (6, self.n))
+        J[..., 0, :] = zy * rz - zz * ry
+        J[..., 1, :] = zz * rx - zx * rz
+        J[..., 2, :] = zx * ry - zy * rx
+        J[..., 3:, :] = np.swapaxes(z, -1, -2)
+        if not self._rev.all():
+            pris = ~self._rev
+            J[..., :3, pris] = J[..., 3:, pris]
+            J[..., 3:, pris] = 0.0
+        return J
 
     def jacobe(self, q: ArrayLike) -> FloatArray:
         """Geometric Jacobian expressed in the tool frame, shape ``(..., 6, n)``."""
@@ -575,6 +670,7 @@ class SerialArm:
         Closed form when the arm has one (SCARA, spherical-wrist 6R), the
         solution nearest ``q0`` (default zeros); otherwise Levenberg-Marquardt
         from ``q0``.  Raises :class:`~robot.errors.UnreachableError`.
+        ``T`` may be a stack ``(..., 4, 4)``: the result is then ``(..., n)``.
         See :mod:`robot.ik`.
         """
         from . import ik

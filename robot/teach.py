@@ -62,7 +62,7 @@ import os
 import tempfile
 from dataclasses import dataclass, field, replace as _dc_replace
 from pathlib import Path
-from typing import Any, Literal, Mapping, Protocol, Sequence, Union
+from typing import Any, Literal, Mapping, Protocol, Union
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
