@@ -128,13 +128,34 @@ class ArcStore:
         del self.bid[num_arcs:]
 
 
+def _plain(v: Any) -> Any:
+    """A value as the plain Python value it equals: index values as ints,
+    records and union variants as tuples (so a state and its pickled copy,
+    whose values come back plain, encode alike)."""
+    if isinstance(v, bool) or v is None:
+        return v
+    if isinstance(v, int):
+        return int(v)
+    if isinstance(v, float):
+        return float(v)
+    if isinstance(v, str):
+        return str(v)
+    if isinstance(v, tuple):
+        return tuple(_plain(x) for x in v)
+    return v
+
+
 def canonical_text(state: State) -> str:
-    """A canonical, process-independent text of a state (sorted tokens per place)."""
+    """A canonical, process-independent text of a state (sorted tokens per place).
+
+    Values are encoded as the plain values they equal, so equal states give
+    equal texts in every process, pickled or not.
+    """
     parts = []
     for m in state.marking:
         timed = hasattr(m, "timed_items")
         items = m.timed_items() if timed else m.items()
-        parts.append("++".join(sorted(f"{v!r}`{c!r}" for v, c in items)))
+        parts.append("++".join(sorted(f"{_plain(v)!r}`{c!r}" for v, c in items)))
     return f"{state.time!r}|" + "|".join(parts)
 
 
