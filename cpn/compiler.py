@@ -198,12 +198,26 @@ def compile_transition(
     out_arcs: dict[int, list[Any]] = {}
     inhibitors: list[tuple[int, int]] = []
     resets: set[int] = set()
+    in_delay: dict[int, Any] = {}  # CPN Tools' time inscriptions on input arcs: take tokens early
     for arc in ft.arcs:
         if arc.kind == "in":
             for k, term in term_list(arc.inscription):
                 if k:
                     ins.setdefault(arc.place, []).append((k, term))
             in_arcs.setdefault(arc.place, []).append(arc.inscription)
+            if arc.delay is not None:
+                pl = places[arc.place]
+                if not pl.colour_set.timed:
+                    raise InscriptionError(
+                        f"{where}: the input arc from {pl.name} has a time inscription @+{arc.delay}, "
+                        f"but colour set {pl.colour_set.name} is untimed"
+                    )
+                old = in_delay.setdefault(arc.place, arc.delay)
+                if old != arc.delay:
+                    raise InscriptionError(
+                        f"{where}: the input arcs from {pl.name} have different time inscriptions "
+                        f"(@+{old} and @+{arc.delay}); use one"
+                    )
         elif arc.kind == "out":
             for k, term in term_list(arc.inscription):
                 if k:
@@ -530,7 +544,8 @@ def compile_transition(
                 t = g.tmp()
                 g.emit(depth, f"{t} = {d}.get({value_code(term)})")
                 g.emit(depth, f"if {t} is None or len({t}) < {k}: {fail}")
-                g.emit(depth, f"if {t}[{k - 1}] > _rt: _rt = {t}[{k - 1}]")
+                early = f" - {in_delay[pidx]!r}" if pidx in in_delay else ""
+                g.emit(depth, f"if {t}[{k - 1}]{early} > _rt: _rt = {t}[{k - 1}]{early}")
                 return
             m = g.tmp("_m")
             g.emit(depth, f"{m} = {{}}")
@@ -547,6 +562,8 @@ def compile_transition(
                 r = g.tmp("_r")
                 g.emit(depth, f"{r} = _ready({d}, {m})")
                 g.emit(depth, f"if {r} is None: {fail}")
+                if pidx in in_delay:
+                    g.emit(depth, f"{r} = {r} - {in_delay[pidx]!r}")
                 g.emit(depth, f"if {r} > _rt: _rt = {r}")
             else:
                 g.emit(depth, f"if not _covers({d}, {m}): {fail}")
@@ -581,7 +598,8 @@ def compile_transition(
             if alone:
                 single_matched.add(pidx)
                 if timed:
-                    g.emit(depth, f"if {ts}[{k - 1}] > _rt: _rt = {ts}[{k - 1}]")
+                    early = f" - {in_delay[pidx]!r}" if pidx in in_delay else ""
+                    g.emit(depth, f"if {ts}[{k - 1}]{early} > _rt: _rt = {ts}[{k - 1}]{early}")
             emit_ready(depth, fail)
         for v in free:
             depth = open_loop(f"for {vname(v)} in {g.const(bound_cs[v].all(), '_all')}:", depth)

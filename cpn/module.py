@@ -303,7 +303,10 @@ class Module:
         """Add an arc; its direction is given by the order of *source* and *target*.
 
         From a place to a transition: an input arc; the other way: an output
-        arc, which may have a ``delay`` (CPN Tools ``@+d``).  ``both=True``
+        arc, which may have a ``delay`` (CPN Tools ``@+d``: produced tokens get
+        timestamp now + d).  A ``delay`` on an input arc from a timed place is
+        CPN Tools' input-arc time inscription: its tokens may be taken up to
+        ``d`` time units before their timestamps.  ``both=True``
         makes a double arc (CPN Tools BOTHDIR): the inscription is consumed and
         produced again.  An inscription of ``None`` means one unit token ``()``.
         """
@@ -324,9 +327,11 @@ class Module:
         if src_is_place:
             pl = self._resolve_place(source, where)
             tr = self._resolve_transition(target, where)
-            if delay is not None and not both:
-                raise ModelError(f"{where}: only output arcs have a delay")
-            arc = Arc(pl, tr, "in", inscription)
+            if delay is not None and not both and (not _is_number(delay) or delay < 0):
+                raise ModelError(
+                    f"{where}: the time inscription of an input arc must be a non-negative number, got {delay!r}"
+                )
+            arc = Arc(pl, tr, "in", inscription, None if both else delay)
             self._arcs.append(arc)
             if both:
                 self._arcs.append(Arc(pl, tr, "out", inscription, delay))

@@ -153,8 +153,8 @@ def test_arc_errors():
     t = m.transition("T")
     with pytest.raises(ModelError, match="has no place 'Q'"):
         m.arc("Q", t, x)
-    with pytest.raises(ModelError, match="only output arcs have a delay"):
-        m.arc(p, t, x, delay=3)
+    with pytest.raises(ModelError, match="time inscription of an input arc must be a non-negative number"):
+        m.arc(p, t, x, delay=-3)
     other = cpn.Module("O")
     q = other.place("Q", N)
     with pytest.raises(ModelError, match="belongs to another module"):

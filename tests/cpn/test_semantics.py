@@ -379,3 +379,28 @@ def test_regression_fused_successors_keep_each_place_apart():
     assert len(succ) == len(net.enabled(net.initial_state)) == 3
     for be, s in succ:
         assert s == net.fire(net.initial_state, be)
+
+
+def test_input_arc_time_inscription_takes_tokens_early():
+    """CPN Tools' @+d on an input arc: a token may be removed d time units before its timestamp."""
+    T = colours.integer("T", 0, 9, timed=True)
+    top = cpn.Module("Top")
+    a = top.place("A", T, init=cpn.TimedMultiSet([(1, 10)]))
+    b = top.place("B", T)
+    x = var("x", T)
+    t = top.transition("Early")
+    top.arc(a, t, x, delay=4)
+    top.arc(t, b, x)
+    net = cpn.Net(top)
+    assert net.enabling_time(net.initial_state) == 6
+    s = net.fire(net.initial_state, net.enabled(net.initial_state)[0])
+    assert s.time == 6 and net.tokens(s, "B").timestamps(1) == (6,)
+
+
+def test_input_arc_time_inscription_needs_a_timed_place():
+    top = cpn.Module("Top")
+    a = top.place("A", N, init=[1])
+    t = top.transition("T")
+    top.arc(a, t, 1, delay=2)
+    with pytest.raises(InscriptionError, match=r"input arc from Top'A 1 has a time inscription @\+2, but colour set N is untimed"):
+        cpn.Net(top)
