@@ -149,8 +149,16 @@ class ConfidenceInterval:
 
 def confidence_interval(values: Sequence[float], level: float = 0.95) -> ConfidenceInterval:
     """The Student-t confidence interval of the mean of *values* (half width
-    ``t_{(1+level)/2, n-1} * s / sqrt(n)``; NaN below two values)."""
-    x = np.asarray([v for v in values if v is not None], dtype=float)
+    ``t_{(1+level)/2, n-1} * s / sqrt(n)``; NaN below two values).
+
+    Runs without a value (``None`` or NaN, e.g. a monitor that observed
+    nothing) are left out; ``n`` says how many values were used.
+
+    >>> confidence_interval([1.0, 2.0, float("nan"), None]).n
+    2
+    """
+    x = np.asarray([v for v in values if v is not None and not (isinstance(v, float) and math.isnan(v))],
+                   dtype=float)
     n = int(x.size)
     if n == 0:
         return ConfidenceInterval(math.nan, math.nan, level, 0)
