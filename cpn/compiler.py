@@ -22,6 +22,7 @@ The generated source of a transition is kept in
 from __future__ import annotations
 
 import itertools
+import re
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any
@@ -246,7 +247,7 @@ def compile_transition(
                     matchers.append((pidx, k, term))
                     for v in new:
                         bound.append(v)
-                        bound_cs[v] = places[pidx].colour_set
+                        bound_cs[v] = None  # set by match_code to the component's colour set
     for v in code_outputs:
         if v in bound:
             raise InscriptionError(
@@ -299,11 +300,10 @@ def compile_transition(
 
     g = _Gen()
     for name, fn in (("_MS", MultiSet._make), ("_TMS", TimedMultiSet._make), ("_acc", _acc),
-                     ("_covers", _covers), ("_ready", _ready), ("_sub_u", _sub_untimed),
-                     ("_sub_t", _sub_timed), ("_sub_e", _sub_expr), ("_add_u", _add_untimed),
+                     ("_covers", _covers), ("_ready", _ready), ("_sub_t", _sub_timed), ("_sub_e", _sub_expr), ("_add_u", _add_untimed),
                      ("_put", _put), ("_code_out", _code_out), ("_IE", InscriptionError),
                      ("_CPNError", CPNError), ("_MSType", MultiSet), ("_TMSType", TimedMultiSet),
-                     ("_onew", object.__new__), ("_tnew", tuple.__new__), ("_BE", BindingElement),
+                     ("_onew", object.__new__), ("_nonneg", _nonneg), ("_tnew", tuple.__new__), ("_BE", BindingElement),
                      ("_State", State), ("_T", None), ("_hash", hash), ("_ihash", _items_hash)):
         g.ns[name] = fn
 
@@ -319,6 +319,13 @@ def compile_transition(
             return "(" + "".join(value_code(i) + ", " for i in pat.items) + ")"
         raise AssertionError(pat)  # pragma: no cover
 
+    def not_member(val: str, member: str) -> str:
+        """Code for "*val* is not in the colour set held in constant *member*"."""
+        container = g.ns[member]
+        if isinstance(container, _IntOrStrSet) and container.ints:
+            return f"({val} not in {member} or {val}.__class__ is bool or {val}.__class__ is float)"
+        return f"{val} not in {member}"
+
     def call_code(fn: Callable) -> str:
         return f"{g.const(fn, '_f')}({', '.join(vname(p) for p in parameters(fn))})"
 
@@ -330,6 +337,7 @@ def compile_transition(
                 g.emit(depth, f"{vname(pat.name)} = {expr}")
                 bnd.add(pat.name)
                 vcs = pat.colour_set
+                bound_cs[pat.name] = src_cs
                 if vcs is not None and not same_colour_set(vcs, src_cs):
                     g.emit(depth, f"if {vname(pat.name)} not in {g.const(vcs, '_cs')}: {fail}")
                     bound_cs[pat.name] = vcs
@@ -346,11 +354,9 @@ def compile_transition(
 
     # ------------------------------------------------------------------
     # enum (and, for untimed nets, the fused successor generator)
-    maybe_none: set[str] = set()  # hash variables that a helper may have invalidated
-
     def emit_sub_inline(d: str, h: str, val: str, k: int, depth: int) -> None:
         o = g.tmp("_o")
-        guard = f"if {h} is not None: " if h in maybe_none else ""
+        guard = ""
         g.emit(depth, f"{o} = {d}[{val}]")
         g.emit(depth, f"{guard}{h} -= _hash(({val}, {o}))")
         g.emit(depth, f"if {o} > {k}:")
@@ -363,9 +369,6 @@ def compile_transition(
         o = g.tmp("_o")
         g.emit(depth, f"{o} = {d}.get({val}, 0)")
         g.emit(depth, f"{d}[{val}] = {o} + {k}")
-        if h in maybe_none:
-            g.emit(depth, f"if {h} is not None:")
-            depth += 1
         g.emit(depth, f"if {o}: {h} -= _hash(({val}, {o}))")
         g.emit(depth, f"{h} += _hash(({val}, {o} + {k}))")
 
@@ -378,11 +381,18 @@ def compile_transition(
             if code_outputs:
                 g.emit(depth, ", ".join(vname(v) for v in code_outputs)
                        + f", = _code_out({call_code(tr.code)}, {code_outputs!r}, {where!r})")
+                for o in code_outputs:
+                    decl = scope.get(o)
+                    if decl is not None and decl.colour_set is not None and check_colours:
+                        ocs = g.const(decl.colour_set, "_cs")
+                        g.emit(depth, f"if {vname(o)} not in {ocs}: raise {g.const(_output_error, '_oe')}"
+                                      f"({vname(o)}, {o!r}, {where!r}, {ocs})")
             else:
                 g.emit(depth, call_code(tr.code))
         if timed_net:
             if callable(tr.delay):
                 g.emit(depth, f"_tdelay = {call_code(tr.delay)}")
+                g.emit(depth, f"if not _tdelay >= 0: raise {g.const(_delay_error, '_de')}(_tdelay, {where!r}, 'the transition delay')")
             else:
                 g.emit(depth, f"_tdelay = {tr.delay!r}")
         g.emit(depth, "L = list(M)")
@@ -441,7 +451,7 @@ def compile_transition(
                         g.emit(depth, f"{t} = {val}")
                         val = t
                     if needs_check:
-                        g.emit(depth, f"if {val} not in {member}: raise {g.const(_colour_error, '_ce')}({val}, {pl.name!r}, {where!r}, {cs})")
+                        g.emit(depth, f"if {not_member(val, member)}: raise {g.const(_colour_error, '_ce')}({val}, {pl.name!r}, {where!r}, {cs})")
                     if timed:
                         g.emit(depth, f"_put({d}, {val}, now + _tdelay + {_delay_code(adelay, call_code)}, {k})")
                     else:
@@ -458,18 +468,16 @@ def compile_transition(
                         v, n = g.tmp("_v"), g.tmp("_n")
                         g.emit(depth + 1, f"for {v}, {n} in {r}._d.items():")
                         if check_colours:
-                            g.emit(depth + 2, f"if {v} not in {member}: raise {g.const(_colour_error, '_ce')}({v}, {pl.name!r}, {where!r}, {cs})")
+                            g.emit(depth + 2, f"if {not_member(v, member)}: raise {g.const(_colour_error, '_ce')}({v}, {pl.name!r}, {where!r}, {cs})")
                         emit_add_inline(d, h, v, f"({n} * {k})", depth + 2)
                         g.emit(depth, "else:")
                         if check_colours:
-                            g.emit(depth + 1, f"if {r} not in {member}: raise {g.const(_colour_error, '_ce')}({r}, {pl.name!r}, {where!r}, {cs})")
+                            g.emit(depth + 1, f"if {not_member(r, member)}: raise {g.const(_colour_error, '_ce')}({r}, {pl.name!r}, {where!r}, {cs})")
                         emit_add_inline(d, h, r, k, depth + 1)
             if timed:
                 g.emit(depth, f"L[{pidx}] = _TMS({d})")
             else:
                 m = g.tmp("_ms")
-                if h in maybe_none:
-                    g.emit(depth, f"if {h} is None: {h} = _ihash({d})")
                 g.emit(depth, f"{m} = _onew(_MSType); {m}._d = {d}; {m}._h = {h}; {m}._n = None")
                 g.emit(depth, f"L[{pidx}] = {m}")
 
@@ -619,7 +627,7 @@ def compile_transition(
         g.emit(1, "except _CPNError:")
         g.emit(2, "raise")
         g.emit(1, "except Exception as e:")
-        g.emit(2, f"raise _IE({(where + ': an inscription raised ')!r} + type(e).__name__ + ': ' + str(e)) from e")
+        g.emit(2, f"raise _IE(_explain(e, locals(), {where!r}, globals())) from e")
         return "\n".join(g.lines)
 
     enum_src = gen_enum(False)
@@ -635,11 +643,14 @@ def compile_transition(
     g.emit(1, "except _CPNError:")
     g.emit(2, "raise")
     g.emit(1, "except Exception as e:")
-    g.emit(2, f"raise _IE({(where + ': an inscription raised ')!r} + type(e).__name__ + ': ' + str(e) + ' (binding ' + repr(b) + ')') from e")
+    g.emit(2, f"raise _IE(_explain(e, locals(), {where!r}, globals())) from e")
     apply_src = "\n".join(g.lines)
 
     source = enum_src + "\n\n" + apply_src + "\n\n" + fused_src + "\n"
     ns = dict(g.ns)
+    ns["_explain"] = _explain
+    ns["_labels"] = _inscription_labels(tr, ins, outs, places)
+    ns["_src"] = source.split("\n")
     exec(compile(source, f"<cpn transition {ft.name}>", "exec"), ns)
 
     inputs = frozenset(ins) | frozenset(p for p, _ in inhibitors)
@@ -684,7 +695,7 @@ def _delay_code(d: Any, call_code: Callable) -> str:
     if d is None:
         return "0"
     if callable(d):
-        return call_code(d)
+        return f"_nonneg({call_code(d)})"
     if _num(d):
         return repr(d)
     raise InscriptionError(f"bad delay {d!r}")
@@ -712,6 +723,85 @@ def _needs_check(term: Any, pl: FlatPlace, bound_cs: dict, code_outputs: tuple) 
     return True
 
 
+def _inscription_labels(tr: Any, ins: dict, outs: dict, places: list) -> dict:
+    """``{code object: "the guard" / "the arc expression to place P" / ...}``."""
+    labels: dict = {}
+
+    def add(fn: Any, label: str) -> None:
+        code = getattr(fn, "__code__", None)
+        if code is not None:
+            labels.setdefault(code, label)
+
+    for gd in tr.guard:
+        add(gd, "the guard")
+    if tr.code is not None:
+        add(tr.code, "the code segment")
+    if callable(tr.delay):
+        add(tr.delay, "the transition delay")
+    for pidx, terms in ins.items():
+        for _, term in terms:
+            if not isinstance(term, Pattern):
+                add(term, f"the arc expression from place {places[pidx].name}")
+    for pidx, terms in outs.items():
+        for _, term, d in terms:
+            if not isinstance(term, Pattern):
+                add(term, f"the arc expression to place {places[pidx].name}")
+            if callable(d):
+                add(d, f"the delay of the arc to place {places[pidx].name}")
+    return labels
+
+
+def _explain(e: BaseException, loc: dict, where: str, ns: dict) -> str:
+    """The message of an inscription failure: which inscription, where in the
+    user's file, and the binding."""
+    labels = ns["_labels"]
+    label, origin = "an inscription", ""
+    first = e.__traceback__
+    tb = first.tb_next if first is not None else None  # skip the generated frame
+    while tb is not None:
+        code = tb.tb_frame.f_code
+        if code in labels:
+            label = labels[code]
+            origin = f" ({code.co_filename}:{tb.tb_lineno})"
+            break
+        tb = tb.tb_next
+    if tb is None and first is not None:
+        # the failure is in the generated code, using what an inscription returned:
+        # name the inscription called last before the failing line
+        lines = ns.get("_src", [])
+        for i in range(min(first.tb_lineno, len(lines)) - 1, -1, -1):
+            for name in re.findall(r"\b(_f\d+)\(", lines[i]):
+                code = getattr(ns.get(name), "__code__", None)
+                if code in labels:
+                    label = labels[code]
+                    break
+            else:
+                continue
+            break
+    binding = ",".join(f"{k[2:]}={v!r}" for k, v in loc.items() if k.startswith("v_"))
+    hint = ""
+    if isinstance(e, TypeError) and "unhashable" in str(e):
+        hint = "; an arc expression must return a MultiSet (cpn.ms(...)) or one hashable token, not a list/set/dict"
+    return f"{where}: {label}{origin} raised {type(e).__name__}: {e} for binding <{binding}>{hint}"
+
+
+def _output_error(value: Any, var: str, where: str, cs: ColourSet) -> ColourError:
+    return ColourError(
+        f"{where}: the code segment bound output variable {var!r} to {value!r}, "
+        f"which is not in its colour set {cs.describe()}"
+    )
+
+
+def _delay_error(value: Any, where: str, what: str) -> InscriptionError:
+    return InscriptionError(f"{where}: {what} returned {value!r}; delays must be numbers >= 0")
+
+
+def _nonneg(value: Any) -> Any:
+    if not value >= 0:
+        raise InscriptionError(f"an arc delay returned {value!r}; delays must be numbers >= 0")
+    return value
+
+
 def _colour_error(value: Any, place: str, where: str, cs: ColourSet) -> ColourError:
     return ColourError(
         f"{where} produced token {value!r} on place {place}, which is not in colour set {cs.describe()}"
@@ -719,13 +809,30 @@ def _colour_error(value: Any, place: str, where: str, cs: ColourSet) -> ColourEr
 
 
 def _member_test(cs: ColourSet) -> Any:
-    """A container answering ``v in it`` fast: a frozenset for small finite sets."""
+    """A container answering ``v in it`` fast: a frozenset for small finite sets
+    of ints or strings (where no value of another type compares equal except
+    ``True``/``1.0`` for ints, which the generated code rules out), else the
+    colour set itself."""
     try:
-        if cs.is_finite and cs.size <= ENUMERATION_LIMIT and not isinstance(cs.all()[0], bool):
-            return frozenset(cs.all())
+        if cs.is_finite and cs.size <= ENUMERATION_LIMIT:
+            values = cs.all()
+            if all(isinstance(v, str) for v in values) or all(
+                isinstance(v, int) and not isinstance(v, bool) for v in values
+            ):
+                return _IntOrStrSet(values)
     except TypeError:  # unhashable values
         pass
     return cs
+
+
+class _IntOrStrSet(frozenset):
+    """Marks a frozenset of ints or strings for :func:`compile_transition`."""
+
+    __slots__ = ()
+
+    @property
+    def ints(self) -> bool:
+        return any(isinstance(v, int) for v in self)
 
 
 def _add_expr(d: dict, r: Any, k: int, member: Any, cs: ColourSet, place: str, where: str, t: Any) -> None:

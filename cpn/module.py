@@ -340,6 +340,8 @@ class Module:
             pl = self._resolve_place(target, where)
             if delay is not None and not callable(delay) and not _is_number(delay):
                 raise ModelError(f"{where}: delay must be a number or a callable, got {delay!r}")
+            if _is_number(delay) and delay < 0:
+                raise ModelError(f"{where}: negative delay {delay}; delays must be >= 0")
             arc = Arc(pl, tr, "out", inscription, delay)
             self._arcs.append(arc)
             if both:

@@ -230,16 +230,6 @@ class Net:
         return State(tuple(m), 0)
 
     # -- enabling and firing -------------------------------------------------
-    def _all_bindings(self, marking: tuple) -> list:
-        out = []
-        comp = self._compiled
-        trs = self.transitions
-        for c in comp:
-            t = trs[c.index]
-            for b in c.enum(marking):
-                out.append((t, b))
-        return out
-
     def enabled(self, state: State) -> list[BindingElement]:
         """The binding elements that may occur next in *state*.
 

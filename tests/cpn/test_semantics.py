@@ -346,7 +346,8 @@ def test_inscription_error_names_transition():
     t = top.transition("Div", guard=lambda x: 1 / x > 0)
     top.arc(a, t, x)
     net = cpn.Net(top)
-    with pytest.raises(InscriptionError, match=r"transition Top'Div 1: an inscription raised ZeroDivisionError"):
+    with pytest.raises(InscriptionError, match=r"transition Top'Div 1: the guard \(.*test_semantics.py:\d+\) "
+                                               r"raised ZeroDivisionError: division by zero for binding <x=0>"):
         net.enabled(net.initial_state)
 
 
@@ -404,3 +405,95 @@ def test_input_arc_time_inscription_needs_a_timed_place():
     top.arc(a, t, 1, delay=2)
     with pytest.raises(InscriptionError, match=r"input arc from Top'A 1 has a time inscription @\+2, but colour set N is untimed"):
         cpn.Net(top)
+
+
+def test_inscription_error_names_the_arc_and_hints_at_lists():
+    top, a, b = simple([1])
+    x = var("x", N)
+    t = top.transition("T")
+    top.arc(a, t, x)
+    top.arc(t, b, lambda x: [x, x])
+    net = cpn.Net(top)
+    with pytest.raises(InscriptionError, match=r"the arc expression to place Top'B 1 .* for binding <x=1>.*return a MultiSet"):
+        net.successors(net.initial_state)
+
+
+def test_variables_bound_inside_tuples_are_checked_against_the_output_place():
+    P = colours.product("P", N, N)
+    top = cpn.Module("Top")
+    a = top.place("A", P, init=[(1, 2)])
+    b = top.place("B", P)
+    x, y = var("x", N), var("y", N)
+    t = top.transition("Wrong")
+    top.arc(a, t, (x, y))
+    top.arc(t, b, x)  # an int token on a place of pairs: a modelling error
+    net = cpn.Net(top)
+    with pytest.raises(ColourError, match=r"produced token 1 on place Top'B 1, which is not in colour set P"):
+        net.successors(net.initial_state)
+
+
+def test_bool_and_float_tokens_are_not_ints():
+    for bad in (lambda x: x == 1, lambda x: float(x)):
+        top, a, b = simple([1])
+        x = var("x", N)
+        t = top.transition("T")
+        top.arc(a, t, x)
+        top.arc(t, b, bad)
+        net = cpn.Net(top)
+        with pytest.raises(ColourError, match="not in colour set N"):
+            net.successors(net.initial_state)
+
+
+def test_negative_delays_are_rejected():
+    T = colours.integer("T", 0, 9, timed=True)
+    top = cpn.Module("Top")
+    a = top.place("A", T, init=[1])
+    b = top.place("B", T)
+    x = var("x", T)
+    t = top.transition("T", delay=lambda x: -7)
+    top.arc(a, t, x)
+    top.arc(t, b, x)
+    net = cpn.Net(top)
+    with pytest.raises(InscriptionError, match=r"the transition delay returned -7; delays must be numbers >= 0"):
+        net.successors(net.initial_state)
+    with pytest.raises(cpn.ModelError, match="negative delay -5"):
+        top.arc(t, b, x, delay=-5)
+    t2 = top.transition("T2")
+    top.arc(a, t2, x)
+    top.arc(t2, b, x, delay=lambda x: -1)
+    net = cpn.Net(top)
+    with pytest.raises(InscriptionError, match="delays must be numbers >= 0"):
+        [net.fire(net.initial_state, be) for be in net.enabled(net.initial_state)]
+
+
+def test_priorities_combine_with_time():
+    """A low-priority binding ready now occurs before a high-priority one ready later;
+    when both are ready at the same time only the high one occurs."""
+    T = colours.integer("T", 0, 9, timed=True)
+    top = cpn.Module("Top")
+    a = top.place("A", T, init=cpn.TimedMultiSet([(1, 0)]))
+    h = top.place("H", T, init=cpn.TimedMultiSet([(2, 5)]))
+    b = top.place("B", T)
+    x = var("x", T)
+    lo = top.transition("Lo", priority=cpn.P_LOW)
+    hi = top.transition("Hi", priority=cpn.P_HIGH)
+    top.arc(a, lo, x)
+    top.arc(lo, b, x)
+    top.arc(h, hi, x)
+    top.arc(hi, b, x)
+    net = cpn.Net(top)
+    assert [be.transition.label for be in net.enabled(net.initial_state)] == ["Top'Lo"]
+    late = net.state({"Top'A 1": cpn.TimedMultiSet([(1, 5)]), "Top'H 1": cpn.TimedMultiSet([(2, 5)])})
+    assert [be.transition.label for be in net.enabled(late)] == ["Top'Hi"]
+    assert net.enabling_time(late) == 5
+
+
+def test_code_segment_outputs_are_checked_against_their_declared_colour_set():
+    top, a, b = simple([3])
+    x, y = var("x", N), var("y", N)
+    t = top.transition("Big", code=lambda x: x + 8, outputs=("y",), variables=[y])
+    top.arc(a, t, x)
+    top.arc(t, b, lambda y: y % 10)
+    net = cpn.Net(top)
+    with pytest.raises(ColourError, match=r"code segment bound output variable 'y' to 11, which is not in its colour set N"):
+        net.successors(net.initial_state)
