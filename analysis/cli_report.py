@@ -46,9 +46,12 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--max-seconds", type=float, default=None, metavar="S")
     p.add_argument("--condense", action="store_true", help="time condensation for timed nets")
     p.add_argument("--prop", action="append", default=[], metavar="FORMULA",
-                   help="CTL formula to check (repeatable); exit code 1 if one fails")
+                   help="CTL formula to check (repeatable); exit code 1 if one fails, "
+                        "3 if all hold but the state space is Partial")
     p.add_argument("--no-model-properties", action="store_true",
                    help="do not check the properties the model declares (cpn.Net(properties=...))")
+    p.add_argument("--allow-partial", action="store_true",
+                   help="exit 0 when properties hold on a Partial state space (default: exit 3)")
     p.add_argument("--no-progress", action="store_true", help="never show a progress bar")
     p.set_defaults(func=run)
     return p
@@ -120,7 +123,13 @@ def run(args: argparse.Namespace) -> int:
             failed += 1
             print(describe() if callable(describe) else f"counterexample: {getattr(r, 'counterexample', None)}",
                   file=stream)
-    return 1 if failed else 0
+    if failed:
+        return 1
+    if results and ss.status != "Full" and not args.allow_partial:
+        print(f"cpn report: the state space is Partial ({ss.stop_reason}): the properties were checked on the "
+              "explored part only and are not conclusive (exit code 3; --allow-partial to accept)", file=sys.stderr)
+        return 3
+    return 0
 
 
 def _formula_text(r: Any) -> str:

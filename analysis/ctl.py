@@ -317,7 +317,11 @@ class CTLResult:
             if self.loop is not None:
                 lines.append(f"  (back to node {self.nodes[self.loop]}, repeats forever)")
             elif self.nodes and self._ss is not None and self._ss.out_degree(self.nodes[-1]) == 0:
-                lines.append(f"  (node {self.nodes[-1]} is a dead marking: the path ends)")
+                last = self.nodes[-1]
+                if self._ss.is_expanded(last):
+                    lines.append(f"  (node {last} is a dead marking: the path ends)")
+                else:
+                    lines.append(f"  (node {last} was not explored: the state space is Partial)")
         return "\n".join(lines)
 
     def __str__(self) -> str:

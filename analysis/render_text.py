@@ -108,6 +108,10 @@ def render_text(report: StandardReport, *, source: str | None = None, generated:
             f"     Secs:   {_secs(st.seconds)}", f"     Status: {status}",
             "", "  Scc Graph", f"     Nodes:  {st.scc_nodes}", f"     Arcs:   {st.scc_arcs}",
             f"     Secs:   {_secs(st.scc_seconds)}"]
+    if st.status != "Full":
+        out += ["", f"  Warning: the state space is Partial ({st.stop_reason}). The properties below",
+                "  describe the explored part only; home, liveness and fairness results and",
+                "  checked formulas are not conclusive for the full net."]
 
     out += _title("Boundedness Properties")
     out += ["", "  Best Integer Bounds", " " * 28 + "Upper      Lower"]

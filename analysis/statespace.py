@@ -82,8 +82,9 @@ class StateSpace:
 
     def __init__(self, net: cpn.Net, store: StateStore, arcs: ArcStore, out_start: array,
                  parent_arc: array, status: str, stop_reason: str | None, seconds: float,
-                 condensed: bool) -> None:
+                 condensed: bool, cut_nodes: frozenset[int] = frozenset()) -> None:
         self.net = net
+        self.cut_nodes = frozenset(cut_nodes)  # expanded, but a branching option dropped some arcs
         self._store = store
         self._arcs = arcs
         self._out_start = out_start  # node k's out arcs are positions out_start[k] .. out_start[k+1]-1
@@ -131,9 +132,11 @@ class StateSpace:
         return self._store.index.get(state)
 
     def is_expanded(self, n: int) -> bool:
-        """Whether all arcs out of node *n* are in the space."""
+        """Whether all arcs out of node *n* are in the space (not so for nodes
+        never expanded in a Partial space, nor for nodes whose binding elements
+        a branching option dropped)."""
         self._check_node(n)
-        return n <= self.num_expanded
+        return n <= self.num_expanded and n not in self.cut_nodes
 
     # -- arcs -----------------------------------------------------------------
     def arc(self, a: int) -> tuple[int, int, BindingElement]:
@@ -239,7 +242,8 @@ class StateSpace:
         """Nodes with no out arcs.  In a Partial space only fully expanded nodes
         count (a node that was never expanded is not known to be dead)."""
         s = self._out_start
-        return [n for n in range(1, self.num_expanded + 1) if s[n] == s[n + 1]]
+        cut = self.cut_nodes
+        return [n for n in range(1, self.num_expanded + 1) if s[n] == s[n + 1] and n not in cut]
 
     def path_to(self, n: int) -> list[BindingElement]:
         """A shortest occurrence sequence from node 1 to node *n* (BFS parents)."""
@@ -330,6 +334,7 @@ def state_space(
         s0 = cond(s0)
     stop_reason: str | None = None
     cut_by_branching = False
+    cut_nodes: set[int] = set()
 
     if max_nodes == 0:
         return StateSpace(net, store, arcs, array("i", [0]), array("i", [0]), "Partial", "max_nodes",
@@ -369,6 +374,7 @@ def state_space(
                 kept = _branch(out, branching)
                 if len(kept) != len(out):
                     cut_by_branching = True
+                    cut_nodes.add(k)
                 out = kept
             found = False
             for be, s in out:
@@ -440,7 +446,7 @@ def state_space(
         stop_reason = "branching"
     status = "Full" if stop_reason is None else "Partial"
     return StateSpace(net, store, arcs, out_start, parent_arc, status, stop_reason,
-                      _time.perf_counter() - t0, condense)
+                      _time.perf_counter() - t0, condense, frozenset(cut_nodes))
 
 
 def _rollback(store: StateStore, arcs: ArcStore, parent_arc: array, out_start: array, nodes: int) -> None:

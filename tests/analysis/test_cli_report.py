@@ -113,3 +113,33 @@ def test_model_declared_properties_are_checked(tmp_path, capsys):
     code = cli.main(["report", str(model), "--no-model-properties", "--format", "json", "--out", str(out),
                      "--no-progress"])
     assert code == 0
+
+
+def test_properties_on_a_partial_space_are_not_conclusive(tmp_path, capsys):
+    """A property that 'holds' on a Partial space gives exit code 3 (not 0),
+    and the text report warns that the results are not conclusive."""
+    from analysis import cli
+
+    model = tmp_path / "chain.py"
+    model.write_text(
+        "import cpn\n"
+        "N = cpn.colours.integer('N', 0, 20)\n"
+        "def net():\n"
+        "    top = cpn.Module('Top')\n"
+        "    c = top.place('C', N, init=[0])\n"
+        "    bad = top.place('Unsafe', cpn.UNIT)\n"
+        "    x = cpn.var('x', N)\n"
+        "    t = top.transition('Step', guard=lambda x: x < 20)\n"
+        "    top.arc(c, t, x); top.arc(t, c, lambda x: x + 1)\n"
+        "    u = top.transition('Fail', guard=lambda x: x == 11)\n"
+        "    top.arc(c, u, x); top.arc(u, bad)\n"
+        "    return cpn.Net(top)\n"
+    )
+    prop = "AG not marked(\"Top'Unsafe 1\")"
+    assert cli.main(["report", str(model), "--max-nodes", "5", "--prop", prop, "--no-progress"]) == 3
+    text = capsys.readouterr().out
+    assert "Warning: the state space is Partial (max_nodes)" in text
+    assert cli.main(["report", str(model), "--max-nodes", "5", "--prop", prop, "--allow-partial",
+                     "--no-progress"]) == 0
+    capsys.readouterr()
+    assert cli.main(["report", str(model), "--prop", prop, "--no-progress"]) == 1

@@ -281,3 +281,22 @@ def test_state_space_is_not_shared_between_threads_of_exploration(phil5):
     for t in ths:
         t.join()
     assert out[0] == out[1]
+
+
+def test_nodes_cut_by_branching_are_not_dead_markings():
+    import cpn as _cpn
+    from analysis import state_space as _ss
+
+    top = _cpn.Module("B")
+    n = _cpn.colours.integer("N", 0, 3)
+    c = top.place("C", n, init=[0])
+    x = _cpn.var("x", n)
+    step = top.transition("Step", guard=lambda x: x < 3)
+    top.arc(c, step, x)
+    top.arc(step, c, lambda x: x + 1)
+    net = _cpn.Net(top)
+    full = _ss(net, progress=False)
+    assert full.dead_markings() == [4]
+    cut = _ss(net, branching=lambda be: False, progress=False)
+    assert cut.status == "Partial" and cut.stop_reason == "branching"
+    assert cut.dead_markings() == [] and not cut.is_expanded(1)
