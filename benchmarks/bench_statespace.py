@@ -27,26 +27,10 @@ from analysis import state_space
 
 
 def coloured_philosophers(n: int) -> cpn.Net:
-    ph = cpn.colours.index("PH", 1, n)
-    p = cpn.var("p", ph)
-    top = cpn.Module("Phil")
-    think = top.place("Think", ph, init=ph.all())
-    has_left = top.place("HasLeft", ph)
-    eat = top.place("Eat", ph)
-    fork = top.place("Fork", ph, init=ph.all())
-    tl = top.transition("TakeLeft")
-    top.arc(think, tl, p)
-    top.arc(fork, tl, p)
-    top.arc(tl, has_left, p)
-    tr = top.transition("TakeRight")
-    top.arc(has_left, tr, p)
-    top.arc(fork, tr, lambda p: cpn.ms(ph.succ(p)))
-    top.arc(tr, eat, p)
-    rl = top.transition("Release")
-    top.arc(eat, rl, p)
-    top.arc(rl, think, p)
-    top.arc(rl, fork, lambda p: cpn.ms(p, ph.succ(p)))
-    return cpn.Net(top)
+    """The coloured dining philosophers of the issue (the shared model)."""
+    from models.classic.philosophers import coloured
+
+    return coloured(n)
 
 
 def snakes_philosophers(n: int):

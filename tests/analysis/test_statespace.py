@@ -14,26 +14,10 @@ from analysis.store import fingerprint
 
 
 def coloured_philosophers(n: int) -> cpn.Net:
-    ph = cpn.colours.index("PH", 1, n)
-    p = cpn.var("p", ph)
-    top = cpn.Module("Phil")
-    think = top.place("Think", ph, init=ph.all())
-    has_left = top.place("HasLeft", ph)
-    eat = top.place("Eat", ph)
-    fork = top.place("Fork", ph, init=ph.all())
-    tl = top.transition("TakeLeft")
-    top.arc(think, tl, p)
-    top.arc(fork, tl, p)
-    top.arc(tl, has_left, p)
-    tr = top.transition("TakeRight")
-    top.arc(has_left, tr, p)
-    top.arc(fork, tr, lambda p: cpn.ms(ph.succ(p)))
-    top.arc(tr, eat, p)
-    rl = top.transition("Release")
-    top.arc(eat, rl, p)
-    top.arc(rl, think, p)
-    top.arc(rl, fork, lambda p: cpn.ms(p, ph.succ(p)))
-    return cpn.Net(top)
+    """The coloured dining philosophers of the issue (the shared model)."""
+    from models.classic.philosophers import coloured
+
+    return coloured(n)
 
 
 def timed_ring(n: int) -> cpn.Net:
@@ -172,8 +156,8 @@ def test_branching(phil5):
     for n in range(1, ss.num_expanded + 1):
         ts = [ss.arc(a)[2].transition for a in ss.out_arcs(n)]
         assert len(ts) == len(set(ts))
-    only_take_left = state_space(phil5, branching=lambda be: be.transition.name == "Phil'TakeLeft 1")
-    assert {only_take_left.arc(a)[2].transition.name for a in only_take_left.arcs()} == {"Phil'TakeLeft 1"}
+    only_take_left = state_space(phil5, branching=lambda be: be.transition.name == "Philosophers'TakeLeft 1")
+    assert {only_take_left.arc(a)[2].transition.name for a in only_take_left.arcs()} == {"Philosophers'TakeLeft 1"}
     assert state_space(phil5, branching=100).status == "Full"
 
 
