@@ -466,9 +466,10 @@ trajectory interpolation, safety check, the PComm32 communication link, and the 
 program parser) runs inside the guards and code segments.
 
 The **verification configuration** is small on purpose: a SCARA arm, eight operator commands
-(including an unsafe jog, an unreachable point and a point below the table), coarse
-interpolation, a 2-segment PMAC buffer, at most one lost message, one emergency-stop press and
-one following-error fault.  Its full state space takes a few seconds.
+(including a jog that is unsafe from B, an unreachable point and a point below the table),
+coarse interpolation, a 2-segment PMAC buffer, at most one lost message, one emergency-stop press
+and one following-error fault.  Its full state space takes well under a second.  Every run of it
+ends (the state space is acyclic); section 4 adds a configuration with cycles.
 """),
         code(SETUP),
         code("""
@@ -497,7 +498,7 @@ properties after CPN Tools' five sections.
 """),
         code("""
 ss = state_space(net, progress=False)
-props = properties(VERIFY.buffer_size)
+props = net.properties            # = properties(VERIFY): what `cpn report` checks
 results = {name: check(ss, formula) for name, formula in props.items()}
 report = standard_report(ss, properties=list(results.values()))
 text = render_text(report)
@@ -526,15 +527,22 @@ print(section(text, "Boundedness")[:2500], "...")
 | name | formula meaning |
 |---|---|
 | `terminal` | every dead marking is the designated terminal one: the HMI has finished its script — *no unexpected deadlock* |
-| `finishes` | on every path the HMI finishes |
-| `safe` | no unsafe segment ever reaches the PMAC buffer |
+| `can_finish` | from every reachable marking the HMI can still finish (`AG EF`) |
+| `finishes` | on every path the HMI finishes (`AF`) |
+| `safe` | no segment the card's own check finds unsafe ever reaches the PMAC buffer |
 | `buffer` | the PMAC buffer never holds more than its size |
-| `acknowledged` | every pending host request is eventually answered — *commands acknowledged* |
-| `answered` | every operator command eventually gets a result |
+| `can_ack` / `acknowledged` | for every request `(c, k)`: while it is pending, *its own* response can still reach (`EF`) / reaches (`AF`) the host — *commands acknowledged* |
+| `can_answer` / `answered` | for every operator command `c`: while it is in progress, *its own* result can still reach / reaches the HMI |
+
+The per-request properties are conjunctions over the finite set of request ids
+(`properties.request_ids`), generated as formula text: the CTL grammar has no quantifier.
 """),
         code("""
+from models.controller.properties import request_ids, acknowledged_one
+print(len(request_ids(VERIFY)), "request ids:", request_ids(VERIFY))
+print("one conjunct of acknowledged:", acknowledged_one(2, 0))
 for name, r in results.items():
-    print(f"{name:13s} {'holds' if r.holds else 'FAILS':6s} {props[name]}")
+    print(f"{name:13s} {'holds' if r.holds else 'FAILS':6s} {props[name][:90]}{'...' if len(props[name]) > 90 else ''}")
 """),
         code("""
 from analysis import upper_integer_bound, dead_markings
@@ -547,7 +555,8 @@ print(net.format_state(ss.state(dead_markings(ss)[0])))
 
 `controller.net(fault="lost_ack")` removes the host's retransmission timeout: PComm32 waits for
 the card's answer, and when the link loses the request (or the answer) the host waits forever.
-Three properties fail; the counterexample is a shortest path to the deadlock.
+Seven properties fail (all but `safe` and `buffer`); the counterexample is a shortest path to
+the deadlock.
 """),
         code("""
 faulty = controller.net(fault="lost_ack")
@@ -570,18 +579,48 @@ instances whose marking it changes.
 show_trace(faulty, cex, fss)
 """),
         md("""
-## 4. The other seeded faults
+## 4. Cycles: a link that may lose any number of messages
 
-* `no_safety` — the safety check passes every plan: the unsafe jog reaches the PMAC buffer;
-* `buffer_overflow` — the interpolator does not wait for free slots in the rotary buffer.
-
-Each breaks exactly the property that guards against it.
+In the verification configuration every run ends, so `AF p` only says "every dead marking
+reached satisfies p".  `controller.net(max_losses=None)` removes the loss budget: the link may
+lose every retransmission, and the state space has cycles.  Such a net declares only the
+home-style properties (`can_finish`, `can_ack`, `can_answer`); the `AF` ones fail with a
+*lasso* — a run that loses the same message forever — because CTL has no fairness assumption.
+The fairness section of the standard report says the same: `Deliver Request` and
+`Deliver Response` are only *just*, not *fair*, while `Timeout` is impartial.
 """),
         code("""
-for fault in ("no_safety", "buffer_overflow"):
-    fnet = controller.net(fault=fault)
+lossy = controller.net(max_losses=None)
+lss = state_space(lossy, progress=False)
+print(lss.status, lss.num_nodes, "nodes,", lss.num_arcs, "arcs")
+for name, f in lossy.properties.items():
+    print(f"{name:13s} {'holds' if check(lss, f).holds else 'FAILS'}")
+lasso = check(lss, props["acknowledged"])
+print("acknowledged (AF):", "holds" if lasso.holds else "FAILS", "- lasso of", len(lasso.path),
+      "steps, cycle from step", lasso.loop)
+for be in lasso.path[lasso.loop:]:
+    print("   cycle:", lossy.format_binding(be))
+print("Fairness Properties (Communication)")
+for t, kind in standard_report(lss).fairness.per_transition.items():
+    if t.startswith("Communication'"):
+        print(f"   {t:36s} {kind}")
+"""),
+        md("""
+## 5. The other seeded faults
+
+* `no_safety` — the safety check passes every plan (the E-stop still works): the jog from B
+  reaches the PMAC buffer, where the card's own check (restated soft limits) flags it;
+* `buffer_overflow` — the interpolator does not wait for free slots in the rotary buffer;
+* `naive_dedup` with `preset="early"` — premature timeouts duplicate requests, and a card that
+  only compares a request with its *last* one runs a late duplicate again.
+
+Each breaks the property that guards against it.
+"""),
+        code("""
+for fault, kw in (("no_safety", {}), ("buffer_overflow", {}), ("naive_dedup", {"preset": "early"})):
+    fnet = controller.net(fault=fault, **kw)
     s = state_space(fnet, progress=False)
-    failing = {name: check(s, f) for name, f in props.items()}
+    failing = {name: check(s, f) for name, f in fnet.properties.items()}
     failing = {name: r for name, r in failing.items() if not r.holds}
     print(f"{fault}: {s.num_nodes} nodes; fails {sorted(failing)}")
     for name, r in failing.items():
@@ -633,13 +672,13 @@ from analysis import state_space, standard_report
 from analysis.ctl import check
 from analysis.draw import show_net
 
-props = properties(VERIFY.buffer_size)
+props = properties(VERIFY)        # what controller.net() declares
 """),
         md("""
 ## 1. A reliable link
 
-Stop-and-wait without losses: `Send` puts the request on the wire and remembers it as
-`Pending`; the card's response clears it.
+Stop-and-wait without losses: `Send` puts the request on the wire and remembers its id
+`(cid, k)` as `Pending` (the per-request properties look there); the card's response clears it.
 """),
         code("""
 def reliable_link(config, ctx):
@@ -650,18 +689,18 @@ def reliable_link(config, ctx):
     response  = m.place("Response", cs.RESP, port="out")
     to_pmac   = m.place("To PMAC", cs.REQ, port="out")
     from_pmac = m.place("From PMAC", cs.RESP, port="in")
-    pending   = m.place("Pending", cs.REQ)
+    pending   = m.place("Pending", cs.RID)     # the id (cid, k) the host waits for
     c, k = var("c", cs.CID), var("k", colours.INT)
     line, st = var("line", colours.STRING), var("st", colours.STRING)
 
     send = m.transition("Send")
     m.arc(request, send, (c, k, line))
-    m.arc(send, pending, (c, k, line))
+    m.arc(send, pending, (c, k))
     m.arc(send, to_pmac, (c, k, line), delay=lat)
 
     back = m.transition("Deliver Response")
     m.arc(from_pmac, back, (c, k, st))
-    m.arc(pending, back, (c, k, line))
+    m.arc(pending, back, (c, k))
     m.arc(back, response, (c, k, st), delay=lat)
     return m
 
@@ -683,7 +722,7 @@ def lossy_link(config, ctx):
     response  = m.place("Response", cs.RESP, port="out")
     to_pmac   = m.place("To PMAC", cs.REQ, port="out")
     from_pmac = m.place("From PMAC", cs.RESP, port="in")
-    pending   = m.place("Pending", cs.REQ)
+    pending   = m.place("Pending", cs.RID)     # the id (cid, k) the host waits for
     link      = m.place("Link", cs.REQ)
     budget    = m.place("Loss Budget", cs.UNIT, init=[()] * config.max_losses)
     c, k = var("c", cs.CID), var("k", colours.INT)
@@ -691,7 +730,7 @@ def lossy_link(config, ctx):
 
     send = m.transition("Send")
     m.arc(request, send, (c, k, line))
-    m.arc(send, pending, (c, k, line))
+    m.arc(send, pending, (c, k))
     m.arc(send, link, (c, k, line))
 
     deliver = m.transition("Deliver Request")
@@ -704,7 +743,7 @@ def lossy_link(config, ctx):
 
     back = m.transition("Deliver Response")
     m.arc(from_pmac, back, (c, k, st))
-    m.arc(pending, back, (c, k, line))
+    m.arc(pending, back, (c, k))
     m.arc(back, response, (c, k, st), delay=lat)
 
     lose_r = m.transition("Lose Response")
@@ -752,9 +791,12 @@ print()
 show_trace(lossy, cex, spaces["lossy, no retransmission"])
 """),
         md("""
-The reference module adds a `Timeout` transition that retransmits the pending request when
-nothing of it is left on the wire or at the card, and the card answers duplicates from its last
-reply: with one loss allowed, every property holds again.  How much each variant's link
+The reference module starts a retransmission timer at `Send` (a copy of the request on
+`Timer`) and adds a `Timeout` transition that consumes it and retransmits the pending request
+when nothing of it is left on the wire or at the card; the card answers duplicates from its last
+reply: with one loss allowed, every property holds again.  (`Discard Duplicate` is dead here:
+without premature timeouts there are no late duplicates; `controller.net(preset="early")`
+exercises it.)  How much each variant's link
 transitions occur in its state space (the number of arcs they label), and which are dead:
 """),
         code("""
@@ -768,7 +810,8 @@ for name, s in spaces.items():
 """),
         md("""
 To try two losses, pass `max_losses=2` — every variant accepts the configuration overrides of
-`controller.net` (`buffer_size`, `max_losses`, `estop`, `following_error`, ...).
+`controller.net` (`buffer_size`, `max_losses`, `estop`, `following_error`, ...);
+`max_losses=None` removes the budget (a state space with cycles, see notebook 02).
 """),
         code("""
 two = state_space(controller.net(max_losses=2), progress=False)
@@ -785,7 +828,7 @@ def cycle_performance() -> list[tuple[str, str]]:
 # 05 — Cycle performance by timed simulation
 
 The **timed configuration** of the controller (`controller.timed_net()`) runs the paper's
-interpolation: 8 mm Cartesian steps every 35 ms, joint-space moves every 8 ms, a one-way PComm32
+interpolation: Cartesian steps of at most 8 mm per 35 ms period, joint-space moves every 8 ms, a one-way PComm32
 latency of 2 ms, a PMAC reply after one servo period (442 µs) and an 8-segment rotary buffer.
 Time is in **integer microseconds**.  The script is a working cycle: arc A→B→C, teach, line
 C→A, joint move A→B, grip, replay.
@@ -898,8 +941,9 @@ display(fig)
 plt.close(fig)
 """),
         md("""
-Up to 2 ms the 8-segment buffer hides the link: no underruns, the cycle times are exactly the
-interpolation periods.  Joint-space streaming at 8 ms starves once a round trip exceeds the
+Up to 2 ms the 8-segment buffer hides the link: no underruns, each segment takes exactly its
+planned time (the planner's `path.segment_times`: about 34.15 ms for the 8 mm-or-shorter
+Cartesian steps, 8 ms in joint space).  Joint-space streaming at 8 ms starves once a round trip exceeds the
 period (latency above about 3.8 ms): its cycle time grows with the latency.  Cartesian streaming
 at 35 ms holds out until about 17 ms.  A controller design that streams joint-space segments over
 PComm32 must therefore either keep the link latency below ~3.5 ms or send several segments per

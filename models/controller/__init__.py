@@ -10,13 +10,20 @@ program parser) runs in the guards and inscriptions through a cached
 :class:`~.context.RobotContext`.  See ``docs/controller.md``.
 
 :func:`net` with no arguments is the verification configuration
-(:data:`~.config.VERIFY`); ``net(timed=True)`` the timed one
-(:data:`~.config.TIMED`); ``net(fault="lost_ack" | "no_safety" |
-"buffer_overflow")`` a seeded-fault variant.  Every parameter is a keyword
-with a default, so the CLI can set it::
+(:data:`~.config.VERIFY`); ``net(max_losses=None)`` lets the link lose any
+number of messages (:data:`~.config.LOSSY`, a state space with cycles);
+``net(preset="early")`` adds premature timeouts (:data:`~.config.EARLY`);
+``net(timed=True)`` is the timed configuration (:data:`~.config.TIMED`);
+``net(fault="lost_ack" | "no_safety" | "buffer_overflow" | "naive_dedup")``
+a seeded-fault variant.  Every parameter is a keyword with a default, so the CLI can set
+it::
 
     cpn report models.controller:net --format html --out report.html
+    cpn report models.controller:net --param max_losses=None
     cpn report models.controller:net --param fault=lost_ack
+
+The net declares the properties of :func:`.properties.properties` for its
+configuration (``cpn.Net(properties=...)``), which ``cpn report`` checks.
 
 >>> n = net()
 >>> n.name, len(n.transitions), n.place("PMAC'Buffer 1").name
@@ -29,26 +36,55 @@ from typing import Mapping, Optional
 
 import cpn
 
-from .config import FAULTS, TIMED, VERIFY, Config
+from .config import EARLY, FAULTS, LOSSY, PRESETS, TIMED, VERIFY, Config
 from .context import RobotContext
 from .top import MODULES, build
 
-__all__ = ["net", "timed_net", "make_config", "Config", "VERIFY", "TIMED", "FAULTS", "MODULES",
-           "RobotContext", "build"]
+__all__ = ["net", "timed_net", "make_config", "Config", "VERIFY", "LOSSY", "EARLY", "TIMED", "FAULTS",
+           "PRESETS", "MODULES", "RobotContext", "build"]
+
+
+class _Unset:
+    """Marks a keyword that was not given (``max_losses=None`` means "no budget")."""
+
+    def __repr__(self) -> str:
+        return "<default>"
+
+
+UNSET: object = _Unset()
 
 
 def make_config(fault: Optional[str] = None, timed: bool = False, buffer_size: Optional[int] = None,
-                max_losses: Optional[int] = None, latency_us: Optional[int] = None,
+                max_losses: "Optional[int] | object" = UNSET, latency_us: Optional[int] = None,
                 estop: Optional[bool] = None, following_error: Optional[bool] = None,
-                step_mm: Optional[float] = None, config: Optional[Config] = None) -> Config:
-    """The preset (``config``, else :data:`VERIFY` / :data:`TIMED`) with the given overrides."""
+                step_mm: Optional[float] = None, early_timeout: Optional[bool] = None,
+                retransmits: Optional[int] = None, config: Optional[Config] = None,
+                preset: Optional[str] = None) -> Config:
+    """The preset (``config``, else :data:`VERIFY` / :data:`TIMED`) with the given overrides.
+
+    ``max_losses=None`` (or the string ``"none"``) means any number of losses;
+    leaving it out keeps the preset's budget.  ``preset`` names a preset of
+    :data:`~.config.PRESETS` (``"verify"``, ``"lossy"``, ``"early"``).
+
+    >>> make_config().max_losses, make_config(max_losses=None).max_losses, make_config(max_losses=2).max_losses
+    (1, None, 2)
+    """
     if isinstance(fault, str) and fault.lower() in ("none", ""):
         fault = None
+    if isinstance(max_losses, str) and max_losses.lower() in ("none", "inf", "unbounded"):
+        max_losses = None
+    if preset is not None and config is None:
+        if preset not in PRESETS:
+            raise ValueError(f"preset={preset!r}: expected one of {sorted(PRESETS)}")
+        config = PRESETS[preset]
     base = config if config is not None else (TIMED if timed else VERIFY)
-    changes = {k: v for k, v in dict(fault=fault, buffer_size=buffer_size, max_losses=max_losses,
+    changes = {k: v for k, v in dict(fault=fault, buffer_size=buffer_size,
                                      latency_us=latency_us, estop=estop,
-                                     following_error=following_error, step_mm=step_mm).items()
+                                     following_error=following_error, step_mm=step_mm,
+                                     early_timeout=early_timeout, retransmits=retransmits).items()
                if v is not None}
+    if max_losses is not UNSET:
+        changes["max_losses"] = max_losses
     if fault is None:
         changes["fault"] = None
     if timed != base.timed and config is not None:
@@ -57,24 +93,29 @@ def make_config(fault: Optional[str] = None, timed: bool = False, buffer_size: O
 
 
 def net(fault: Optional[str] = None, timed: bool = False, buffer_size: Optional[int] = None,
-        max_losses: Optional[int] = None, latency_us: Optional[int] = None,
+        max_losses: "Optional[int] | object" = UNSET, latency_us: Optional[int] = None,
         estop: Optional[bool] = None, following_error: Optional[bool] = None,
-        step_mm: Optional[float] = None, config: Optional[Config] = None,
-        modules: Optional[Mapping[str, object]] = None) -> cpn.Net:
+        step_mm: Optional[float] = None, early_timeout: Optional[bool] = None,
+        retransmits: Optional[int] = None, config: Optional[Config] = None,
+        preset: Optional[str] = None, modules: Optional[Mapping[str, object]] = None) -> cpn.Net:
     """The controller net (defaults: the verification configuration).
 
     ``fault`` is ``None`` or one of ``"lost_ack"``, ``"no_safety"``,
-    ``"buffer_overflow"``; ``timed=True`` starts from :data:`TIMED`; the other
-    keywords override fields of the preset; ``modules`` swaps modules
-    (``{"Communication": my_builder}``, see :func:`.top.build`).
+    ``"buffer_overflow"``; ``timed=True`` starts from :data:`TIMED`;
+    ``max_losses=None`` removes the loss budget; ``preset`` starts from a named
+    preset (``"lossy"``, ``"early"``); the other keywords override
+    fields of the preset; ``modules`` swaps modules (``{"Communication":
+    my_builder}``, see :func:`.top.build`).
     """
     cfg = make_config(fault=fault, timed=timed, buffer_size=buffer_size, max_losses=max_losses,
                       latency_us=latency_us, estop=estop, following_error=following_error,
-                      step_mm=step_mm, config=config)
-    top = build(cfg, RobotContext(cfg), modules)  # type: ignore[arg-type]
+                      step_mm=step_mm, early_timeout=early_timeout, retransmits=retransmits,
+                      config=config, preset=preset)
+    ctx = RobotContext(cfg)
+    top = build(cfg, ctx, modules)  # type: ignore[arg-type]
     from .properties import properties
 
-    return cpn.Net(top, name="RobotController", properties=None if cfg.timed else properties(cfg.buffer_size))
+    return cpn.Net(top, name="RobotController", properties=None if cfg.timed else properties(cfg, ctx))
 
 
 def timed_net(latency_us: Optional[int] = None, **kw: object) -> cpn.Net:

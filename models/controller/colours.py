@@ -9,14 +9,17 @@ ARG        list of int                                  command argument (point,
 POSE       list of real                                 joint pose, deg / mm, rounded 0.01
 QLIST      list of POSE                                 joint targets (jog, replay: the file)
 CMD        CID * KIND * ARG                             an operator command
-GOAL       CID * KIND * POSE * ARG * QLIST * INT        a move: from-pose, targets, speed %
-                                                        (the plan key of the interpolator)
+GOAL       CID * KIND * POSE * ARG * QLIST              a move: from-pose, targets (the plan
+                                                        key of the interpolator; the speed
+                                                        override is the card's business)
 MOTION     GOAL * INT                                   a move being streamed: next segment
 RESULT     CID * STRING                                 a command's outcome ("done", "unsafe
                                                         ...", "unreachable", "estop", "fault")
 REQ        CID * INT * STRING                           a host request: segment number (-1:
                                                         motion-done query, -2: online
                                                         command) and the PMAC text
+RID        CID * INT                                    a request id ``(cid, k)``: what the
+                                                        host is waiting for
 RESP       CID * INT * STRING                           a PMAC response: "ok", "done", "fault"
 LAST       CID * INT * STRING                           the PMAC's last request and reply
 VARS       INT * INT                                    PMAC variables: override %, M1
@@ -60,6 +63,7 @@ class ColourSets(NamedTuple):
     MOTION: ColourSet
     RESULT: ColourSet
     REQ: ColourSet
+    RID: ColourSet
     RESP: ColourSet
     LAST: ColourSet
     VARS: ColourSet
@@ -80,12 +84,13 @@ def colour_sets(timed: bool = False) -> ColourSets:
     QLIST = colours.list_of("QLIST", POSE, timed=t)
     CMD = colours.product("CMD", CID, KIND, ARG, timed=t)
     SCRIPT = colours.list_of("SCRIPT", CMD, timed=t)
-    GOAL = colours.product("GOAL", CID, KIND, POSE, ARG, QLIST, INT, timed=t)
+    GOAL = colours.product("GOAL", CID, KIND, POSE, ARG, QLIST, timed=t)
     MOTION = colours.product("MOTION", GOAL, INT, timed=t)
     RESULT = colours.product("RESULT", CID, STRING, timed=t)
     REQ = colours.product("REQ", CID, INT, STRING, timed=t)
+    RID = colours.product("RID", CID, INT, timed=t)
     RESP = colours.product("RESP", CID, INT, STRING, timed=t)
     LAST = colours.product("LAST", CID, INT, STRING, timed=t)
     VARS = colours.product("VARS", INT, INT, timed=t)
     return ColourSets(UNIT, BOOL, INT, CID, KIND, ARG, POSE, QLIST, CMD, SCRIPT, GOAL, MOTION,
-                      RESULT, REQ, RESP, LAST, VARS)
+                      RESULT, REQ, RID, RESP, LAST, VARS)

@@ -7,7 +7,17 @@ Two presets:
   commands, coarse interpolation (``step_mm=60``: a taught move is a few
   segments), a PMAC rotary buffer of 2 segments, at most one lost message,
   one emergency-stop press and one following-error fault.  Its state space is
-  small enough for the default test suite.
+  small enough for the default test suite.  It is **acyclic**: every run
+  ends, so ``AF p`` only says "every dead marking satisfies ``p``".
+* :data:`LOSSY` -- the verification configuration with ``max_losses=None``:
+  the link may lose any number of messages (no budget) and the host
+  retransmits on timeout.  Its state space has **cycles** (lose,
+  retransmit, lose, ...), so the meaningful liveness properties are the
+  home-style ``AG EF`` ones; ``AF`` fails without a fairness assumption.
+* :data:`EARLY` -- the verification configuration with ``early_timeout=True``:
+  the host's timer may also fire while the request or its response is merely
+  late (at most ``retransmits`` times), so late duplicates reach the card and
+  the host; one real loss, no E-stop, no following error.
 * :data:`TIMED` -- the *timed configuration*: the paper's interpolation
   (8 mm / 35 ms Cartesian, 8 ms joint space), link latency and PMAC servo
   period, a longer buffer; no faults.  For simulation, not for full
@@ -20,7 +30,7 @@ Operator commands are ``(kind, arg)`` with ``arg`` a tuple of ints:
 =========  ==================  ===========================================
 kind       arg                 meaning
 =========  ==================  ===========================================
-param      ``(speed %,)``      set the speed override (PMAC ``I`` variable)
+param      ``(speed %,)``      speed override (PMAC ``%`` online command)
 line       ``(point,)``        straight line to taught point ``point``
 arc        ``(via, end)``      arc from the current pose through ``via``
 joint      ``(point,)``        joint-space move to taught point
@@ -34,6 +44,8 @@ grip       ``(0|1,)``          open / close the gripper (PMAC PLC, ``M1``)
 (2, 8.0, 35000)
 >>> VERIFY.replace(buffer_size=3).buffer_size
 3
+>>> LOSSY.max_losses is None, EARLY.early_timeout
+(True, True)
 """
 
 from __future__ import annotations
@@ -41,13 +53,14 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
-__all__ = ["Config", "POINTS", "HOME_Q", "VERIFY_SCRIPT", "TIMED_SCRIPT", "VERIFY", "TIMED", "FAULTS", "KINDS"]
+__all__ = ["Config", "POINTS", "HOME_Q", "VERIFY_SCRIPT", "TIMED_SCRIPT", "VERIFY", "LOSSY", "EARLY", "TIMED", "FAULTS",
+           "KINDS", "PRESETS"]
 
 #: Command kinds understood by the HMI.
 KINDS = ("param", "line", "arc", "joint", "jog", "teach", "replay", "grip")
 
 #: Seeded faults (``None`` is the correct design).
-FAULTS = (None, "lost_ack", "no_safety", "buffer_overflow")
+FAULTS = (None, "lost_ack", "no_safety", "buffer_overflow", "naive_dedup")
 
 #: Taught Cartesian points for the SCARA, ``(x, y, z)`` in mm, tool pointing
 #: down (roll = pi).  Index 3 is out of reach (r = 700 > 600), index 4 is
@@ -68,7 +81,8 @@ VERIFY_SCRIPT: tuple[tuple[str, tuple[int, ...]], ...] = (
     ("param", (80,)),        # speed override 80 %
     ("line", (1,)),          # A -> B, straight line
     ("teach", ()),           # record B
-    ("jog", (0, 60)),        # joint 1 by +60 deg: beyond +-50 -> unsafe
+    ("jog", (0, 60)),        # joint 1 by +60 deg: from B (4.63) beyond +-50 -> unsafe;
+                             # from HOME (-15.77, after a fault on command 2) 44.23: safe
     ("line", (3,)),          # out of reach -> kinematics rejects
     ("line", (4,)),          # below the table -> workspace violation
     ("replay", ()),          # back to B (joint space)
@@ -100,7 +114,9 @@ class Config:
     step_mm: float = 60.0            #: Cartesian segment length (paper: 8 mm)
     joint_segments: int = 2          #: segments of a joint-space move (0: every 8 ms sample)
     buffer_size: int = 2             #: PMAC rotary buffer, segments
-    max_losses: int = 1              #: messages the link may lose
+    max_losses: int | None = 1       #: messages the link may lose (None: any number, no budget)
+    early_timeout: bool = False      #: the host's timer may fire while a reply is merely late
+    retransmits: int = 1             #: premature timeouts allowed in a run (early_timeout)
     estop: bool = True               #: the operator may press the emergency stop once
     following_error: bool = True     #: the PMAC may raise one following-error fault
     z_min: float = 200.0             #: workspace: table height
@@ -119,8 +135,10 @@ class Config:
             raise ValueError(f"Config(fault={self.fault!r}): expected one of {FAULTS}")
         if not isinstance(self.buffer_size, int) or self.buffer_size < 1:
             raise ValueError(f"Config(buffer_size={self.buffer_size!r}): expected an int >= 1")
-        if self.max_losses < 0:
-            raise ValueError(f"Config(max_losses={self.max_losses!r}): expected >= 0")
+        if self.max_losses is not None and (not isinstance(self.max_losses, int) or self.max_losses < 0):
+            raise ValueError(f"Config(max_losses={self.max_losses!r}): expected None or an int >= 0")
+        if not isinstance(self.retransmits, int) or self.retransmits < 0:
+            raise ValueError(f"Config(retransmits={self.retransmits!r}): expected an int >= 0")
         for kind, arg in self.script:
             if kind not in KINDS:
                 raise ValueError(f"Config(script): unknown command kind {kind!r}; expected one of {KINDS}")
@@ -136,6 +154,16 @@ class Config:
 
 #: The verification configuration (untimed, finite, faults off).
 VERIFY = Config()
+
+#: Unbounded losses with retransmission: a state space with cycles.
+LOSSY = VERIFY.replace(max_losses=None)
+
+#: Premature timeouts: one retransmission while the reply is merely late, on
+#: top of one real loss (no E-stop or following error, to keep it small).
+EARLY = VERIFY.replace(early_timeout=True, estop=False, following_error=False)
+
+#: The presets by name (``net(preset=...)``, ``--param preset=lossy``).
+PRESETS = {"verify": VERIFY, "lossy": LOSSY, "early": EARLY}
 
 #: The timed configuration (the paper's periods; no seeded faults, no E-stop).
 TIMED = Config(

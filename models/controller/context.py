@@ -97,35 +97,36 @@ class RobotContext:
 
     # -- trajectory planning and interpolation --------------------------------
     def _plan(self, kind: str, q_from: tuple[float, ...], arg: tuple[int, ...],
-              qlist: tuple[tuple[float, ...], ...], speed: int) -> Optional[tuple[Segment, ...]]:
+              qlist: tuple[tuple[float, ...], ...]) -> Optional[tuple[Segment, ...]]:
         """The segments of a move, or ``None`` when a node has no IK solution.
 
         ``line``/``arc``: :func:`robot.path.line_path` / :func:`~robot.path.arc_path`
-        at ``step_mm`` and the Cartesian period, each node solved by
-        :func:`robot.jointpath.cartesian_to_joint`; ``joint``/``jog``/``replay``:
-        :func:`robot.trajectory.lspb` legs through ``qlist`` at the joint period.
+        at ``step_mm`` and the Cartesian period (nominal speed ``step / period``),
+        each node solved by :func:`robot.jointpath.cartesian_to_joint`, each
+        segment timed by the planner's ``path.segment_times``;
+        ``joint``/``jog``/``replay``: :func:`robot.trajectory.lspb` legs through
+        ``qlist`` at the joint period.  The plan is at 100 %: the operator's
+        speed override is applied by the card (``PMAC'Execute``), not here.
         """
         c = self.config
         period = c.cart_period_us / 1e6
         q0 = self.to_model(q_from)
         try:
             if kind in ("line", "arc"):
-                v = (speed / 100.0) * c.step_mm / period
                 T0 = self.arm.fkine(q0)
                 if kind == "line":
-                    path = line_path(T0, self.point_pose(arg[0]), step=c.step_mm, period=period, speed=v)
+                    path = line_path(T0, self.point_pose(arg[0]), step=c.step_mm, period=period)
                 else:
                     path = arc_path(T0, self.point_pose(arg[0]), self.point_pose(arg[1]),
-                                    step=c.step_mm, period=period, speed=v)
+                                    step=c.step_mm, period=period)
                 jp = cartesian_to_joint(self.arm, path, q0=q0)
-                # one segment per interpolation period, stretched by the speed override
-                dt = int(round(c.cart_period_us * 100.0 / speed))
-                return tuple((self.to_token(q), dt) for q in jp.q[1:])
+                return tuple((self.to_token(q), max(1, int(round(dt * 1e6))))
+                             for q, dt in zip(jp.q[1:], path.segment_times))
             segs: list[Segment] = []
             start = q0
+            scale = np.where(self.revolute, math.pi / 180.0, 1.0)
             for target in qlist:
                 qf = self.to_model(target)
-                scale = np.where(self.revolute, math.pi / 180.0, 1.0) * (speed / 100.0)
                 traj = lspb(start, qf, vmax=c.vmax_deg * scale, amax=c.amax_deg * scale,
                             period=c.joint_period_us / 1e6, method="sync")
                 qs, ts = np.asarray(traj.q), np.asarray(traj.t)
@@ -168,9 +169,17 @@ class RobotContext:
 
     # -- PMAC motion program text ---------------------------------------------
     def _pmac_line(self, q: tuple[float, ...], dt_us: Optional[int] = None) -> str:
-        """A motion-program move line ``[TMt]X..Y..Z..A..`` (one axis word per joint, TM in ms)."""
-        tm = "" if dt_us is None else f"TM{dt_us / 1000:g}"
-        return tm + "".join(f"{a}{v:g}" for a, v in zip(AXES, q))
+        """A motion-program move line ``[TMt]X..Y..Z..A..`` (one axis word per joint, TM in ms).
+
+        Fixed-point numbers only (axes to 0.01, ``TM`` to 1 us): the card's
+        parser rejects exponents, which ``:g`` formatting would emit.
+
+        >>> ctx = RobotContext(Config())
+        >>> ctx.pmac_line((0.00001, -0.0, 120.5, 100000.0), 8442)
+        'TM8.442X0Y0Z120.5A100000'
+        """
+        tm = "" if dt_us is None else "TM" + _fixed(dt_us / 1000, 3)
+        return tm + "".join(f"{a}{_fixed(v, 2)}" for a, v in zip(AXES, q))
 
     def segment_line(self, goal: tuple, k: int) -> str:
         """The PMAC line of segment ``k`` of the plan of ``goal``."""
@@ -198,6 +207,14 @@ class RobotContext:
         statements, _ = parse_program_line(line, 0)
         words = dict((axis, val) for s in statements if s.op == "MOVE" for axis, val in s.args[0])
         return tuple(float(words[a][1]) for a in AXES[: self.arm.n] if a in words)
+
+
+def _fixed(v: float, digits: int) -> str:
+    """``v`` in fixed point with at most ``digits`` decimals, trailing zeros stripped."""
+    text = f"{v:.{digits}f}"
+    if "." in text:
+        text = text.rstrip("0").rstrip(".")
+    return "0" if text in ("-0", "") else text
 
 
 def _degrees_message(err: Exception, q: tuple[float, ...], ctx: RobotContext) -> str:

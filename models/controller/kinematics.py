@@ -4,7 +4,9 @@ For ``line``/``arc``/``joint`` the target taught point(s) are solved by
 inverse kinematics (``arm.ikine`` of :mod:`robot.kinematics`, the solution
 nearest the current pose, in :meth:`RobotContext.ik_point`); a target out of
 reach is rejected (``unreachable``).  ``jog (axis, deg)`` adds ``deg`` to one
-joint (no IK; its limits are the safety check's business).
+joint (no IK; its limits are the safety check's business).  The goal carries
+no speed: the host plans at the nominal speed and the card applies the
+operator's speed override (``%v``) to the move times.
 
 Ports
 -----
@@ -13,8 +15,7 @@ port     colour  direction  meaning
 =======  ======  =========  ===============================================
 Command  CMD     In         operator commands (takes ``line``, ``arc``, ``joint``, ``jog``)
 Pose     POSE    I/O        the current commanded joint pose (read)
-Params   INT     I/O        speed override % (read; part of the goal)
-Goal     GOAL    Out        ``(cid, kind, q_from, arg, qlist, speed)`` for the planner
+Goal     GOAL    Out        ``(cid, kind, q_from, arg, qlist)`` for the planner
 Result   RESULT  Out        ``(cid, "unreachable: ...")``
 =======  ======  =========  ===============================================
 
@@ -29,13 +30,13 @@ from __future__ import annotations
 from typing import Optional
 
 import cpn
-from cpn import colours, var
+from cpn import var
 
 from .colours import colour_sets
 from .config import Config
 from .context import RobotContext
 
-__all__ = ["module", "targets"]
+__all__ = ["module", "targets", "jog_target"]
 
 _CARTESIAN = ("line", "arc", "joint")
 
@@ -53,27 +54,34 @@ def targets(ctx: RobotContext, kind: str, arg: tuple[int, ...], q: tuple[float, 
     return tuple(sols)
 
 
+def jog_target(q: tuple[float, ...], a: tuple[int, ...]) -> tuple[float, ...]:
+    """Pose ``q`` with joint ``a[0]`` moved by ``a[1]`` (deg / mm).
+
+    >>> jog_target((-15.77, 75.83, 87.0, 60.07), (0, 60))
+    (44.23, 75.83, 87.0, 60.07)
+    """
+    return tuple(round(x + (a[1] if j == a[0] else 0), 2) + 0.0 for j, x in enumerate(q))
+
+
 def module(config: Config, ctx: RobotContext) -> cpn.Module:
     """The kinematics-analysis module."""
     cs = colour_sets(config.timed)
     m = cpn.Module("Kinematics")
     command = m.place("Command", cs.CMD, port="in")
     pose = m.place("Pose", cs.POSE, port="io")
-    params = m.place("Params", cs.INT, port="io")
     goal = m.place("Goal", cs.GOAL, port="out")
     result = m.place("Result", cs.RESULT, port="out")
     c, k, a = var("c", cs.CID), var("k", cs.KIND), var("a", cs.ARG)
-    q, v = var("q", cs.POSE), var("v", colours.INT)
+    q = var("q", cs.POSE)
 
     solve = m.transition(
         "Solve", guard=lambda k, a, q: k in _CARTESIAN and targets(ctx, k, a, q) is not None)
     m.arc(command, solve, (c, k, a))
     m.arc(pose, solve, q, both=True)
-    m.arc(params, solve, v, both=True)
     # line/arc keep the Cartesian targets (the planner interpolates in Cartesian space);
     # joint moves carry the IK solution as their joint target.
-    m.arc(solve, goal, lambda c, k, a, q, v: (
-        c, k, q, a, targets(ctx, k, a, q) if k == "joint" else (), v))
+    m.arc(solve, goal, lambda c, k, a, q: (
+        c, k, q, a, targets(ctx, k, a, q) if k == "joint" else ()))
 
     unreachable = m.transition(
         "Unreachable", guard=lambda k, a, q: k in _CARTESIAN and targets(ctx, k, a, q) is None)
@@ -85,7 +93,6 @@ def module(config: Config, ctx: RobotContext) -> cpn.Module:
     jog = m.transition("Jog", guard=lambda k: k == "jog")
     m.arc(command, jog, (c, k, a))
     m.arc(pose, jog, q, both=True)
-    m.arc(params, jog, v, both=True)
-    m.arc(jog, goal, lambda c, a, q, v: (
-        c, "jog", q, a, (tuple(round(x + (a[1] if j == a[0] else 0), 2) + 0.0 for j, x in enumerate(q)),), v))
+    m.arc(jog, goal, lambda c, a, q: (
+        c, "jog", q, a, (jog_target(q, a),)))
     return m

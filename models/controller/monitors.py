@@ -6,10 +6,13 @@ plain functions over the logged binding elements, so they observe the run
 from outside and never touch the engine.
 
 * **segment cycle time** -- time between the starts of consecutive segments
-  of one move at the PMAC (``PMAC'Execute``); equals the interpolation period
-  (35 ms Cartesian, 8 ms joint space) unless the buffer ran dry;
+  of one move at the PMAC (``PMAC'Execute``); equals the segment's planned
+  time (``path.segment_times``: at most the 35 ms Cartesian period, 8 ms in
+  joint space), stretched by the card's speed override, unless the buffer
+  ran dry;
 * **round trip** -- host ``Communication'Send`` of a segment to the host's
-  ``Interpolation'Segment Acked`` (2 x latency + the card's reply time);
+  ``Interpolation'Segment Acked`` (2 x latency + the card's reply time, plus
+  any wait for a free buffer slot);
 * **underrun** -- a segment that started later than the end of the previous
   one (the servo loop found the buffer empty); the starvation time is summed;
 * **buffer level** -- the time-weighted mean and the maximum number of
@@ -22,22 +25,22 @@ time against it (matplotlib).  Confidence intervals are Student-t intervals
 numbers, but model code does not import ``analysis``).
 
 >>> m = measures(simulate(seed=1))
->>> round(m.cycle_mean_cart / 1000, 1), round(m.cycle_mean_joint / 1000, 1), m.underruns
-(35.0, 8.0, 0)
+>>> round(m.cycle_mean_cart / 1000, 2), round(m.cycle_mean_joint / 1000, 1), m.underruns
+(34.15, 8.0, 0)
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Iterable, Optional, Sequence
+from typing import Any, Iterable, NamedTuple, Optional, Sequence
 
 import numpy as np
 
 import cpn
 from cpn.simulator import Simulator
 
-__all__ = ["Measures", "WhatIf", "simulate", "measures", "replicate", "mean_ci", "what_if_latency",
+__all__ = ["Measures", "MeanCI", "WhatIf", "simulate", "measures", "replicate", "mean_ci", "what_if_latency",
            "plot_what_if"]
 
 # two-sided 95 % Student-t quantiles, df = 1..30 (beyond: 1.96)
@@ -46,19 +49,38 @@ _T975 = (12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 
          2.052, 2.048, 2.045, 2.042)
 
 
-def mean_ci(values: Sequence[float]) -> tuple[float, float]:
-    """Mean and 95 % Student-t half width (``nan`` half width for fewer than 2 values).
+class MeanCI(NamedTuple):
+    """A mean with its 95 % half width, over ``n`` runs; ``missing`` runs had no value."""
 
-    >>> tuple(round(v, 3) for v in mean_ci([1.0, 2.0, 3.0, 4.0]))
-    (2.5, 2.054)
+    mean: float
+    half_width: float
+    n: int
+    missing: int
+
+
+def mean_ci(values: Sequence[float]) -> MeanCI:
+    """Mean and 95 % Student-t half width of the finite values.
+
+    Non-finite values (a run without the measure, e.g. no joint move: ``nan``)
+    are left out and counted in ``missing``; the half width is ``nan`` for
+    fewer than 2 values.
+
+    >>> r = mean_ci([1.0, 2.0, 3.0, 4.0])
+    >>> round(r.mean, 3), round(r.half_width, 3), r.n, r.missing
+    (2.5, 2.054, 4, 0)
+    >>> mean_ci([1.0, float("nan"), 3.0])
+    MeanCI(mean=2.0, half_width=12.706, n=2, missing=1)
     """
     x = np.asarray(list(values), float)
+    ok = np.isfinite(x)
+    missing = int(x.size - ok.sum())
+    x = x[ok]
     if x.size == 0:
-        return (math.nan, math.nan)
+        return MeanCI(math.nan, math.nan, 0, missing)
     if x.size < 2:
-        return (float(x.mean()), math.nan)
+        return MeanCI(float(x.mean()), math.nan, 1, missing)
     t = _T975[x.size - 2] if x.size - 1 <= len(_T975) else 1.96
-    return (float(x.mean()), float(t * x.std(ddof=1) / math.sqrt(x.size)))
+    return MeanCI(float(x.mean()), float(t * x.std(ddof=1) / math.sqrt(x.size)), int(x.size), missing)
 
 
 @dataclass(frozen=True)
@@ -117,10 +139,13 @@ def measures(log: Iterable[Any], joint_period_us: int = 8_000) -> Measures:
     prev: dict[int, tuple[int, int]] = {}      # cid -> (start, duration) of the last segment
     sent: dict[tuple[int, int], int] = {}
     level, last_t, area, lmax = 0, 0, 0.0, 0
+    override = 100.0                            # the card's % (time base), set by "%v"
     end = 0
     for e in log:
         t, be = int(e.time), e.binding_element
         name = be.transition.name
+        if name == "Communication'Expire Timer 1":    # housekeeping after the reply: not a measure
+            continue
         b = be.binding
         end = t
         area += level * (t - last_t)
@@ -136,9 +161,11 @@ def measures(log: Iterable[Any], joint_period_us: int = 8_000) -> Measures:
             lmax = max(lmax, level)
         elif name == "PMAC'Following Error 1":
             level = 0
+        elif name == "PMAC'Online Command 1" and str(b["line"]).startswith("%"):
+            override = float(str(b["line"])[1:])
         elif name == "PMAC'Execute 1":
             level -= 1
-            c, dt = b["c"], _tm_us(b["line"])
+            c, dt = b["c"], int(round(_tm_us(b["line"]) * 100 / override))
             if c in prev and b["k"] > 0:
                 start, dur = prev[c]
                 cyc = t - start
@@ -164,25 +191,29 @@ def replicate(replications: int = 5, seed: int = 1, latency_us: Optional[int] = 
 
 @dataclass(frozen=True)
 class WhatIf:
-    """Result of :func:`what_if_latency`: per latency, (mean, 95 % half width)."""
+    """Result of :func:`what_if_latency`: per latency, a :class:`MeanCI` per measure."""
 
     latencies_us: tuple[int, ...]
-    underruns: tuple[tuple[float, float], ...]
-    starvation_us: tuple[tuple[float, float], ...]
-    cycle_cart_us: tuple[tuple[float, float], ...]
-    cycle_joint_us: tuple[tuple[float, float], ...]
-    round_trip_us: tuple[tuple[float, float], ...]
-    makespan_us: tuple[tuple[float, float], ...]
+    underruns: tuple[MeanCI, ...]
+    starvation_us: tuple[MeanCI, ...]
+    cycle_cart_us: tuple[MeanCI, ...]
+    cycle_joint_us: tuple[MeanCI, ...]
+    round_trip_us: tuple[MeanCI, ...]
+    makespan_us: tuple[MeanCI, ...]
     runs: tuple[tuple[Measures, ...], ...] = field(repr=False, default=())
 
     def table(self) -> str:
-        """A plain-text table of the study."""
+        """A plain-text table of the study (``(k missing)``: runs without that measure)."""
         rows = ["latency_ms  underruns        cycle_cart_ms  cycle_joint_ms  round_trip_ms  makespan_s"]
+        missing = 0
         for i, lat in enumerate(self.latencies_us):
             u, cc, cj = self.underruns[i], self.cycle_cart_us[i], self.cycle_joint_us[i]
             rt, mk = self.round_trip_us[i], self.makespan_us[i]
             rows.append(f"{lat / 1000:10.1f}  {u[0]:7.1f}+-{_hw(u[1]):<6.1f} {cc[0] / 1000:13.2f}  "
                         f"{cj[0] / 1000:14.2f}  {rt[0] / 1000:13.2f}  {mk[0] / 1e6:10.3f}")
+            missing += sum(getattr(v, "missing", 0) for v in (u, cc, cj, rt, mk))
+        if missing:
+            rows.append(f"({missing} run values missing: runs without that measure are left out)")
         return "\n".join(rows)
 
 

@@ -1,7 +1,10 @@
 """Parameter setting: speed override and gripper output, as PMAC online commands.
 
-``param (v,)`` sets the speed override (the ``Params`` place, read by the
-planners) and sends the PMAC online command ``%v``; ``grip (g,)`` sends
+``param (v,)`` records the speed override on the host (the ``Params`` place,
+what the HMI displays) and sends the PMAC online command ``%v``.  The override
+is applied in one place only, **on the card**: PMAC's ``%`` is its time-base
+override, so ``Execute`` stretches each segment's ``TM`` time by ``100 / v``
+(the host plans at the nominal speed).  ``grip (g,)`` sends
 ``M1=g`` (the gripper PLC on the card acts on ``M1``).  Both wait for the
 card's reply before reporting ``done``.
 

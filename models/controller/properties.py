@@ -2,41 +2,187 @@
 
 Plain strings in the grammar of ``docs/ctl.md`` (checked by
 :func:`analysis.ctl.check` in the tests, or ``cpn report ... --prop``); the
-model package does not import ``analysis``.
+model package does not import ``analysis``.  :func:`properties` gives the
+ones a configuration declares (``cpn.Net(properties=...)``, what ``cpn
+report`` checks).
 
-=============  ============================================================
-name           meaning
-=============  ============================================================
-terminal       every dead marking is the designated terminal one (the HMI
-               has finished its script)
-finishes       on every path the HMI finishes (inevitability)
-safe           no unsafe segment ever reaches the PMAC buffer
-buffer         the PMAC buffer never holds more than its size
-acknowledged   every pending host request is eventually answered
-answered       every operator command eventually gets a result
-=============  ============================================================
+==============  ===========================================================
+name            meaning
+==============  ===========================================================
+terminal        every dead marking is the designated terminal one (the HMI
+                has finished its script)
+can_finish      from every reachable marking the HMI can still finish
+                (``AG EF``: finishing is a home property)
+finishes        on every path the HMI finishes (``AF``)
+safe            no unsafe segment ever reaches the PMAC buffer
+buffer          the PMAC buffer never holds more than its size
+can_ack         for every request ``(c, k)``: whenever it is pending, its
+                own response can still reach the host (``AG (p -> EF q)``)
+acknowledged    ... and it reaches the host on every path (``AF``)
+can_answer      for every operator command ``c``: while it is in progress
+                (issued, no result yet), its own result can still reach the HMI
+answered        ... and it reaches the HMI on every path (``AF``)
+stored_once     (``early_timeout`` only) no segment ``(c, k)`` is stored
+                twice on the card
+==============  ===========================================================
 
->>> properties(2)["buffer"]
+The per-request and per-command properties are conjunctions, one conjunct
+per request id ``(c, k)`` (:func:`request_ids`) or command id ``c``: the text
+grammar has no quantifier, and the ids are finite.  "Pending" is
+``count("Communication'Pending 1", (c, k))``, "its response" is a token
+``(c, k, status)`` on ``Top'Host Response``; command ``c`` "in progress" is
+``HMI'Script`` holding exactly the commands after ``c`` while ``HMI'Idle`` is
+empty, and "its result" is ``HMI'Complete`` able to occur with ``c`` (it
+consumes the result ``(c, why)``, and nothing else does).
+
+With bounded losses every run ends, the state space is acyclic and ``AF p``
+means "every dead marking reached satisfies ``p``"; then all of them are
+declared.  With unbounded losses (``max_losses=None``) a run may lose the
+same message forever, so no ``AF`` property can hold without a fairness
+assumption on ``Lose Request`` / ``Lose Response``; only the ``AG EF`` ones
+are declared.
+
+>>> from models.controller.config import VERIFY, LOSSY
+>>> p = properties(VERIFY)
+>>> p["buffer"]
 'AG tokens("PMAC\\'Buffer 1") <= 2'
+>>> sorted(p) == sorted(BOUNDED_NAMES)
+True
+>>> "finishes" in properties(LOSSY), "can_finish" in properties(LOSSY)
+(False, True)
+>>> print(acknowledged_one(1, -2, "EF"))
+AG (count("Communication'Pending 1", (1, -2)) >= 1 -> EF count("Top'Host Response 1", (1, -2, "ok")) >= 1)
 """
 
 from __future__ import annotations
 
-__all__ = ["properties", "FINISHED", "UNSAFE", "BUFFER", "PENDING"]
+from typing import TYPE_CHECKING, Optional
+
+if TYPE_CHECKING:
+    from .config import Config
+    from .context import RobotContext
+
+__all__ = ["properties", "request_ids", "acknowledged_one", "answered_one", "stored_once_one",
+           "FINISHED", "UNSAFE", "BUFFER", "PENDING", "HOST_RESPONSE", "BOUNDED_NAMES", "AF_NAMES"]
 
 FINISHED = "HMI'Finished 1"
 UNSAFE = "PMAC'Unsafe 1"
 BUFFER = "PMAC'Buffer 1"
 PENDING = "Communication'Pending 1"
+HOST_RESPONSE = "Top'Host Response 1"
+STORED = "PMAC'Stored 1"
+
+#: The properties that need every run to end (fail with unbounded losses).
+AF_NAMES = ("finishes", "acknowledged", "answered")
+#: What a bounded-loss configuration declares (``stored_once`` is added with ``early_timeout``).
+BOUNDED_NAMES = ("terminal", "can_finish", "finishes", "safe", "buffer", "can_ack", "acknowledged",
+                 "can_answer", "answered")
 
 
-def properties(buffer_size: int = 2) -> dict[str, str]:
-    """The named CTL properties for a buffer of ``buffer_size`` segments."""
-    return {
+def _statuses(k: int) -> tuple[str, ...]:
+    """The card's possible replies to request ``k``."""
+    return ("ok",) if k == -2 else ("done", "fault") if k == -1 else ("ok", "fault")
+
+
+def acknowledged_one(c: int, k: int, op: str = "AF") -> str:
+    """``AG (pending (c, k) -> op its response reached the host)``."""
+    resp = " + ".join(f'count("{HOST_RESPONSE}", ({c}, {k}, "{s}"))' for s in _statuses(k))
+    return f'AG (count("{PENDING}", ({c}, {k})) >= 1 -> {op} {resp} >= 1)'
+
+
+def answered_one(c: int, rest: tuple, op: str = "AF") -> str:
+    """``AG (command c in progress -> op HMI'Complete can occur with c)``.
+
+    Command ``c`` is in progress when the HMI has issued it (``Script`` holds
+    the commands after it, ``rest``) and is not idle (no result yet).
+    """
+    return (f'AG (count("HMI\'Script 1", {rest!r}) >= 1 and not marked("HMI\'Idle 1") -> '
+            f'{op} occurs("HMI\'Complete", c={c}))')
+
+
+def stored_once_one(c: int, k: int) -> str:
+    """Segment ``(c, k)`` is never stored twice."""
+    return f'AG count("{STORED}", ({c}, {k})) <= 1'
+
+
+def request_ids(config: "Config", ctx: Optional["RobotContext"] = None) -> tuple[tuple[int, int], ...]:
+    """Every request id ``(c, k)`` the host may send in ``config`` (an over-approximation).
+
+    Follows the script over every pose the arm may be in (a move that faults,
+    is refused or rejected leaves the pose unchanged), with the real IK and
+    planner: an online command is ``(c, -2)``; a planned move with ``n``
+    segments is ``(c, 0) .. (c, n-1)`` and ``(c, -1)``.
+
+    >>> from models.controller.config import VERIFY
+    >>> [r for r in request_ids(VERIFY) if r[0] in (1, 8)]
+    [(1, -2), (8, -2)]
+    """
+    from .context import RobotContext
+    from .kinematics import jog_target, targets
+
+    ctx = ctx or RobotContext(config)
+    ids: set[tuple[int, int]] = set()
+    states = {(tuple(float(v) for v in config.home_q), ())}        # (pose, teach file)
+    for c, (kind, arg) in enumerate(config.script, start=1):
+        nxt: set = set()
+        for q, f in states:
+            if kind in ("param", "grip"):
+                ids.add((c, -2))
+                nxt.add((q, f))
+                continue
+            if kind == "teach":
+                nxt.add((q, f + (q,)))
+                continue
+            nxt.add((q, f))
+            if kind in ("line", "arc", "joint"):
+                t = targets(ctx, kind, arg, q)
+                goal = None if t is None else (kind, q, arg, t if kind == "joint" else ())
+            elif kind == "jog":
+                goal = ("jog", q, arg, (jog_target(q, arg),))
+            else:  # replay
+                goal = ("replay", q, arg, f) if f else None
+            segs = None if goal is None else ctx.plan(*goal)
+            if segs is None:
+                continue
+            ids |= {(c, k) for k in range(len(segs))} | {(c, -1)}
+            if segs:
+                nxt.add((segs[-1][0], f))
+        states = nxt
+    return tuple(sorted(ids))
+
+
+def properties(config: "Config | int | None" = None, ctx: Optional["RobotContext"] = None) -> dict[str, str]:
+    """The named CTL properties ``config`` declares (default: :data:`~.config.VERIFY`).
+
+    An int is taken as the buffer size of the verification configuration.
+    """
+    from .config import VERIFY
+
+    if config is None:
+        config = VERIFY
+    elif isinstance(config, int):
+        config = VERIFY.replace(buffer_size=config)
+    ids = request_ids(config, ctx)
+    script = tuple((i, kind, arg) for i, (kind, arg) in enumerate(config.script, start=1))
+    cmds = [(c, script[c:]) for c in range(1, len(script) + 1)]
+
+    def conj(parts: list[str]) -> str:
+        return " and ".join(parts) if parts else "true"
+
+    props = {
         "terminal": f'AG (dead -> marked("{FINISHED}"))',
+        "can_finish": f'AG EF marked("{FINISHED}")',
         "finishes": f'AF marked("{FINISHED}")',
         "safe": f'AG not marked("{UNSAFE}")',
-        "buffer": f'AG tokens("{BUFFER}") <= {buffer_size}',
-        "acknowledged": f'AG (marked("{PENDING}") -> AF marked("Top\'Host Response 1"))',
-        "answered": 'AG (marked("Top\'Operator Cmd 1") -> AF marked("Top\'Cmd Result 1"))',
+        "buffer": f'AG tokens("{BUFFER}") <= {config.buffer_size}',
+        "can_ack": conj([acknowledged_one(c, k, "EF") for c, k in ids]),
+        "acknowledged": conj([acknowledged_one(c, k, "AF") for c, k in ids]),
+        "can_answer": conj([answered_one(c, cmd, "EF") for c, cmd in cmds]),
+        "answered": conj([answered_one(c, cmd, "AF") for c, cmd in cmds]),
     }
+    if config.max_losses is None:
+        for name in AF_NAMES:
+            del props[name]
+    if config.early_timeout:
+        props["stored_once"] = conj([stored_once_one(c, k) for c, k in ids if k >= 0])
+    return props

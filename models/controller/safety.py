@@ -9,8 +9,9 @@ emergency stop (at most once, ``config.estop``) it stays latched and every
 later move is refused.  A following-error fault reported by the card is
 turned into the command's result.
 
-Seeded fault ``no_safety``: ``Check`` approves everything (no guard, no
-E-stop inhibitor) and the rejecting transitions are left out.
+Seeded fault ``no_safety``: ``Check`` approves every plan (no guard) and
+``Reject`` is left out.  The E-stop is kept: ``Check`` is still inhibited by
+the latch and ``Refuse E-Stop`` refuses every move once it is latched.
 
 Ports
 -----
@@ -49,7 +50,7 @@ def why_unsafe(ctx: RobotContext, g: tuple) -> Optional[str]:
 
 
 def module(config: Config, ctx: RobotContext) -> cpn.Module:
-    """The safety-check module (bypassed when ``config.fault == "no_safety"``)."""
+    """The safety-check module (no plan check when ``config.fault == "no_safety"``)."""
     cs = colour_sets(config.timed)
     m = cpn.Module("Safety")
     planned = m.place("Planned", cs.GOAL, port="in")
@@ -64,8 +65,8 @@ def module(config: Config, ctx: RobotContext) -> cpn.Module:
     check = m.transition("Check", guard=None if bypass else (lambda g: why_unsafe(ctx, g) is None))
     m.arc(planned, check, g)
     m.arc(check, approved, g)
+    m.inhibitor(latched, check)
     if not bypass:
-        m.inhibitor(latched, check)
         reject = m.transition("Reject", guard=lambda g: why_unsafe(ctx, g) is not None)
         m.arc(planned, reject, g)
         m.arc(reject, result, lambda g: (g[0], "unsafe: " + why_unsafe(ctx, g)))
@@ -74,11 +75,12 @@ def module(config: Config, ctx: RobotContext) -> cpn.Module:
     m.arc(button, press, None)
     m.arc(press, latched, None)
 
-    if not bypass:
-        refuse = m.transition("Refuse E-Stop", guard=lambda g: why_unsafe(ctx, g) is None)
-        m.arc(planned, refuse, g)
-        m.arc(latched, refuse, None, both=True)
-        m.arc(refuse, result, lambda g: (g[0], "estop"))
+    # a move the check would approve is refused while the E-stop is latched
+    # (an unsafe one is rejected as unsafe); without the check, every move
+    refuse = m.transition("Refuse E-Stop", guard=None if bypass else (lambda g: why_unsafe(ctx, g) is None))
+    m.arc(planned, refuse, g)
+    m.arc(latched, refuse, None, both=True)
+    m.arc(refuse, result, lambda g: (g[0], "estop"))
 
     handle = m.transition("Handle Fault")
     m.arc(fault, handle, (c, k, st))

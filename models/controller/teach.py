@@ -13,7 +13,6 @@ port     colour  direction  meaning
 =======  ======  =========  ===============================================
 Command  CMD     In         operator commands (takes ``teach``, ``replay``)
 Pose     POSE    I/O        the current commanded pose (read)
-Params   INT     I/O        speed override % (read)
 Goal     GOAL    Out        the replay move for the planner
 Result   RESULT  Out        ``(cid, "done")`` for teach, ``"empty teach file"``
 =======  ======  =========  ===============================================
@@ -29,7 +28,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import cpn
-from cpn import colours, var
+from cpn import var
 
 from .colours import colour_sets
 from .config import Config
@@ -63,12 +62,11 @@ def module(config: Config, ctx: RobotContext) -> cpn.Module:
     m = cpn.Module("Teach")
     command = m.place("Command", cs.CMD, port="in")
     pose = m.place("Pose", cs.POSE, port="io")
-    params = m.place("Params", cs.INT, port="io")
     goal = m.place("Goal", cs.GOAL, port="out")
     result = m.place("Result", cs.RESULT, port="out")
     file = m.place("File", cs.QLIST, init=[()])
     c, a, q, f = var("c", cs.CID), var("a", cs.ARG), var("q", cs.POSE), var("f", cs.QLIST)
-    v, kd = var("v", colours.INT), var("kd", cs.KIND)
+    kd = var("kd", cs.KIND)
 
     record = m.transition("Record", guard=lambda kd: kd == "teach")
     m.arc(command, record, (c, kd, a))
@@ -80,9 +78,8 @@ def module(config: Config, ctx: RobotContext) -> cpn.Module:
     replay = m.transition("Replay", guard=lambda kd, f: kd == "replay" and len(f) > 0)
     m.arc(command, replay, (c, kd, a))
     m.arc(pose, replay, q, both=True)
-    m.arc(params, replay, v, both=True)
     m.arc(file, replay, f, both=True)
-    m.arc(replay, goal, lambda c, q, a, f, v: (c, "replay", q, a, f, v))
+    m.arc(replay, goal, lambda c, q, a, f: (c, "replay", q, a, f))
 
     empty = m.transition("Replay Empty", guard=lambda kd, f: kd == "replay" and len(f) == 0)
     m.arc(command, empty, (c, kd, a))

@@ -7,7 +7,7 @@ socket         colour  ports (module'port)
 =============  ======  ====================================================
 Operator Cmd   CMD     HMI'Command (out); Parameters, Kinematics, Teach 'Command (in)
 Cmd Result     RESULT  HMI'Result (in); the others' Result (out)
-Params         INT     Parameters, Kinematics, Teach 'Params (io); speed override %
+Params         INT     Parameters'Params (io); the speed override % the HMI set
 Pose           POSE    Kinematics, Teach, Interpolation 'Pose (io)
 Goal           GOAL    Kinematics, Teach 'Goal (out); Interpolation'Goal (in)
 Planned        GOAL    Interpolation'Planned (out); Safety'Planned (in)
@@ -60,10 +60,8 @@ ASSIGNMENT: dict[str, dict[str, str]] = {
     "HMI": {"Command": "Operator Cmd", "Result": "Cmd Result"},
     "Parameters": {"Command": "Operator Cmd", "Result": "Cmd Result", "Params": "Params",
                    "Request": "Host Request", "Response": "Host Response"},
-    "Kinematics": {"Command": "Operator Cmd", "Pose": "Pose", "Params": "Params", "Goal": "Goal",
-                   "Result": "Cmd Result"},
-    "Teach": {"Command": "Operator Cmd", "Pose": "Pose", "Params": "Params", "Goal": "Goal",
-              "Result": "Cmd Result"},
+    "Kinematics": {"Command": "Operator Cmd", "Pose": "Pose", "Goal": "Goal", "Result": "Cmd Result"},
+    "Teach": {"Command": "Operator Cmd", "Pose": "Pose", "Goal": "Goal", "Result": "Cmd Result"},
     "Interpolation": {"Goal": "Goal", "Planned": "Planned", "Approved": "Approved",
                       "Request": "Host Request", "Response": "Host Response", "Pose": "Pose",
                       "Result": "Cmd Result", "Fault": "Fault"},

@@ -6,9 +6,9 @@ import pytest
 
 from analysis import dead_markings, standard_report, state_space, upper_integer_bound
 from analysis.ctl import check
-from models.controller import VERIFY, net
+from models.controller import EARLY, LOSSY, TIMED, VERIFY, net
 from models.controller.context import RobotContext
-from models.controller.properties import BUFFER, FINISHED, UNSAFE, properties
+from models.controller.properties import AF_NAMES, BUFFER, FINISHED, PENDING, UNSAFE, properties, request_ids
 
 MODULES = ["HMI", "Parameters", "Kinematics", "Teach", "Interpolation", "Safety", "Communication", "PMAC"]
 
@@ -44,10 +44,11 @@ def test_verification_state_space(verified):
     assert "PMAC'Execute 1" not in report.liveness.dead_transitions
 
 
-@pytest.mark.parametrize("name", list(properties(VERIFY.buffer_size)))
+@pytest.mark.parametrize("name", list(properties(VERIFY)))
 def test_verification_properties(verified, name):
-    _, ss = verified
-    assert check(ss, properties(VERIFY.buffer_size)[name]).holds
+    n, ss = verified
+    assert n.properties == properties(VERIFY)
+    assert check(ss, n.properties[name]).holds
 
 
 def _replay(n, path):
@@ -63,7 +64,7 @@ def test_fault_variant_is_caught(fault, prop):
     n = net(fault=fault)
     ss = state_space(n)
     assert ss.status == "Full"
-    r = check(ss, properties(VERIFY.buffer_size)[prop])
+    r = check(ss, n.properties[prop])
     assert not r.holds and r.path
     end = _replay(n, r.path)
     assert end == ss.state(r.nodes[-1])
@@ -72,6 +73,7 @@ def test_fault_variant_is_caught(fault, prop):
         assert n.tokens(end, "Communication'Pending 1")
     elif fault == "no_safety":
         assert n.tokens(end, UNSAFE)
+        assert any(t.name == "Safety'Refuse E-Stop 1" for t in n.transitions)   # E-stop kept
     else:
         assert len(n.tokens(end, BUFFER)) > VERIFY.buffer_size
 
@@ -102,14 +104,14 @@ def test_timed_simulation_cycle_times():
     from models.controller.monitors import measures, replicate, simulate
 
     m = measures(simulate(seed=3))
-    assert m.cycle_mean_cart == pytest.approx(35_000, rel=0.02)
+    assert 30_000 <= m.cycle_mean_cart <= 35_000           # path.segment_times: at most the period
     assert m.cycle_mean_joint == pytest.approx(8_000, rel=0.05)
     assert m.underruns == 0 and m.buffer_max <= 8
     runs = replicate(3, seed=5)
     from analysis.performance import confidence_interval
 
     ci = confidence_interval([r.cycle_mean_cart for r in runs], 0.95)
-    assert ci.mean == pytest.approx(35_000, rel=0.02)
+    assert ci.mean == pytest.approx(m.cycle_mean_cart, rel=1e-9)
 
 
 def test_what_if_latency_underruns_grow():
@@ -130,3 +132,154 @@ def test_swap_a_module():
     n = net(modules={"Communication": no_loss})
     ss = state_space(n)
     assert ss.status == "Full" and check(ss, properties()["acknowledged"]).holds
+
+
+@pytest.fixture(scope="module")
+def lossy():
+    n = net(max_losses=None)
+    return n, state_space(n)
+
+
+def test_unbounded_losses_have_cycles_and_home_properties(lossy):
+    n, ss = lossy
+    assert ss.status == "Full" and 500 <= ss.num_nodes <= 5_000
+    assert n.properties == properties(LOSSY) and not set(AF_NAMES) & set(n.properties)
+    for name, formula in n.properties.items():
+        assert check(ss, formula).holds, name
+    # without fairness every AF property fails on a lasso that loses the message forever
+    for name in AF_NAMES:
+        r = check(ss, properties(VERIFY)[name])
+        assert not r.holds and r.loop is not None, name
+        cycle = {be.transition.name for be in r.path[r.loop:]}
+        assert cycle & {"Communication'Lose Request 1", "Communication'Lose Response 1"}
+        assert _replay(n, r.path) == ss.state(r.nodes[-1])
+    fair = standard_report(ss).fairness.per_transition
+    assert fair["Communication'Deliver Request 1"] != "Fair"     # not fair: it may be starved by losses
+
+
+def test_unbounded_losses_without_retransmission_fail_home_properties():
+    n = net(max_losses=None, fault="lost_ack")
+    ss = state_space(n)
+    for name in ("can_finish", "can_ack", "terminal"):
+        r = check(ss, n.properties[name])
+        assert not r.holds and r.path, name
+    end = _replay(n, check(ss, n.properties["can_ack"]).path)
+    assert n.tokens(end, PENDING)
+
+
+def test_request_ids_cover_every_pending_request(lossy):
+    n, ss = lossy
+    pend = n.place_index(PENDING)
+    seen = set()
+    for node in range(1, ss.num_nodes + 1):
+        seen |= set(ss.state(node).marking[pend].distinct())
+    assert seen and seen <= set(request_ids(LOSSY))
+
+
+def test_premature_timeout_exercises_duplicates():
+    n = net(preset="early")
+    ss = state_space(n)
+    assert ss.status == "Full" and ss.num_nodes <= 20_000
+    assert "stored_once" in n.properties
+    for name, formula in n.properties.items():
+        assert check(ss, formula).holds, name
+    dead = standard_report(ss).liveness.dead_transitions
+    for t in ("Communication'Discard Duplicate 1", "Communication'Premature Timeout 1", "PMAC'Drop Stale 1",
+              "PMAC'Answer Duplicate 1"):
+        assert t not in dead, t
+
+
+def test_naive_duplicate_detection_stores_a_segment_twice():
+    n = net(preset="early", fault="naive_dedup")
+    ss = state_space(n)
+    r = check(ss, n.properties["stored_once"])
+    assert not r.holds and r.path
+    end = _replay(n, r.path)
+    stored = n.tokens(end, "PMAC'Stored 1")
+    assert any(stored.count(x) >= 2 for x in stored.distinct())
+
+
+def test_card_check_is_independent_of_the_host_check():
+    import cpn
+    from models.controller.pmac import CardCheck
+    from models.controller.top import build
+
+    ctx = RobotContext(VERIFY)
+    card = CardCheck(VERIFY)
+    for q in [(64.63, 79.93, 137.0, 84.56), (4.63, 79.93, 200.0, 84.56), (44.23, 75.83, 87.0, 60.07),
+              VERIFY.home_q]:
+        assert (card.violation(q) is None) == (ctx.check(q) is None)
+    # a host whose safety oracle approves everything: the card still flags the unsafe jog
+    ctx.check = lambda q: None
+    n = cpn.Net(build(VERIFY, ctx))
+    ss = state_space(n)
+    assert upper_integer_bound(ss, UNSAFE) >= 1
+
+
+def test_jog_after_a_following_error_starts_from_home(verified):
+    n, ss = verified
+    log = n.place_index("HMI'Log 1")
+    logs = [dict(ss.state(d).marking[log].distinct()) for d in dead_markings(ss)]
+    after_fault = [lg for lg in logs if lg[2].startswith("fault")]
+    assert after_fault and all(lg[4] in ("done", "estop") for lg in after_fault)   # 44.23 deg: safe
+    assert any(lg[4] == "done" for lg in after_fault)
+    assert any(lg[2] == "done" and "joint limit" in lg[4] for lg in logs)  # from B: 64.63 deg
+
+
+def test_pmac_lines_are_fixed_point_and_parse():
+    from robot.pmac.program import parse_program_line
+
+    ctx = RobotContext(VERIFY)
+    line = ctx.pmac_line((0.00001, 1e-7, 120.5, 100000.0), 8)
+    assert "e" not in line.lower() and line == "TM0.008X0Y0Z120.5A100000"
+    parse_program_line(line, 0)
+    assert ctx.move_time_us(line) == 8
+
+
+def test_segment_times_come_from_the_planner():
+    import math
+
+    from robot.path import line_path
+
+    ctx = RobotContext(VERIFY)
+    q0 = VERIFY.home_q
+    segs = ctx.plan("line", q0, (1,), ())
+    path = line_path(ctx.arm.fkine(ctx.to_model(q0)), ctx.point_pose(1), step=VERIFY.step_mm,
+                     period=VERIFY.cart_period_us / 1e6)
+    assert [dt for _, dt in segs] == [int(round(t * 1e6)) for t in path.segment_times]
+    assert all(dt <= VERIFY.cart_period_us for _, dt in segs) and not math.isclose(segs[0][1], 35_000)
+
+
+def test_speed_override_is_applied_by_the_card():
+    from models.controller.monitors import measures, simulate
+
+    def cycle(v):
+        cfg = TIMED.replace(script=(("param", (v,)), ("line", (1,))))
+        return measures(simulate(net(config=cfg), seed=1)).cycle_mean_cart
+
+    assert cycle(50) == pytest.approx(2 * cycle(100), rel=0.01)
+
+
+def test_timer_starts_at_send():
+    from models.controller.monitors import simulate
+
+    log = simulate(net(timed=True, early_timeout=True, retransmits=3), seed=2)
+    sent = {}
+    fired = []
+    for e in log:
+        name, b = e.binding_element.transition.name, e.binding_element.binding
+        if name == "Communication'Send 1":
+            sent[(b["c"], b["k"])] = int(e.time)
+        elif name == "Communication'Premature Timeout 1":
+            fired.append(int(e.time) - sent[(b["c"], b["k"])])
+    assert fired and all(d == TIMED.timeout_us for d in fired)
+
+
+def test_mean_ci_drops_missing_values():
+    import math
+
+    from models.controller.monitors import mean_ci
+
+    r = mean_ci([2.0, math.nan, 4.0, float("inf")])
+    assert r.mean == 3.0 and r.n == 2 and r.missing == 2
+    assert math.isnan(mean_ci([math.nan]).mean) and mean_ci([math.nan]).missing == 1
