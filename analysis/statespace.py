@@ -424,7 +424,7 @@ def state_space(
                     break
                 if show_after is not None and now >= show_after:
                     if bar is None:
-                        bar = _make_bar(net)
+                        bar = _make_bar(net, k - 1)
                         show_after = now if bar is not None else None
                     if bar is not None and k >= next_tick:
                         bar.n = k - 1
@@ -471,9 +471,10 @@ def _branch(out: list, branching: int | Callable[[BindingElement], bool]) -> lis
     return kept
 
 
-def _make_bar(net: cpn.Net) -> Any:
+def _make_bar(net: cpn.Net, done: int = 0) -> Any:
     try:
         from tqdm.auto import tqdm
     except ImportError:  # pragma: no cover
         return None
-    return tqdm(desc=f"state space of {net.name}", unit=" nodes", leave=False, mininterval=0.5)
+    # start at the nodes already expanded so the first rate shown is not inflated
+    return tqdm(desc=f"state space of {net.name}", unit=" nodes", leave=False, mininterval=0.5, initial=done)

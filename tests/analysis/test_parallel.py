@@ -121,8 +121,16 @@ def test_processes_gathered_graph(processes):
     for n in list(ss.nodes())[::37]:
         assert len(ss.path_to(n)) == len(ref.path_to(ref.node_of(ss.state(n))))
     from analysis import standard_report  # the gathered graph is a regular StateSpace
+    from analysis.render_json import report_dict
 
-    assert standard_report(ss) is not None
+    got, want = report_dict(standard_report(ss)), report_dict(standard_report(ref))
+    for key in ("nodes", "arcs", "status", "scc_nodes", "scc_arcs"):
+        assert got["statistics"][key] == want["statistics"][key], key
+    assert got["boundedness"] == want["boundedness"]
+    assert len(got["liveness"]["dead_markings"]) == len(want["liveness"]["dead_markings"])
+    for key in ("dead_transitions", "live_transitions"):
+        assert got["liveness"][key] == want["liveness"][key], key
+    assert got["fairness"] == want["fairness"]
 
 
 def test_default_backend_is_processes_and_closes():
