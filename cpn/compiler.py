@@ -354,23 +354,17 @@ def compile_transition(
 
     # ------------------------------------------------------------------
     # enum (and, for untimed nets, the fused successor generator)
-    def emit_sub_inline(d: str, h: str, val: str, k: int, depth: int) -> None:
+    def emit_sub_inline(d: str, h: str, val: str, k: Any, depth: int) -> None:
         o = g.tmp("_o")
-        guard = ""
         g.emit(depth, f"{o} = {d}[{val}]")
-        g.emit(depth, f"{guard}{h} -= _hash(({val}, {o}))")
-        g.emit(depth, f"if {o} > {k}:")
-        g.emit(depth + 1, f"{d}[{val}] = {o} - {k}")
-        g.emit(depth + 1, f"{guard}{h} += _hash(({val}, {o} - {k}))")
+        g.emit(depth, f"{h} -= {'' if k == 1 else f'{k} * '}_hash(({val},))")
+        g.emit(depth, f"if {o} > {k}: {d}[{val}] = {o} - {k}")
         g.emit(depth, f"elif {o} == {k}: del {d}[{val}]")
         g.emit(depth, f"else: raise KeyError({val})")
 
-    def emit_add_inline(d: str, h: str, val: str, k: int, depth: int) -> None:
-        o = g.tmp("_o")
-        g.emit(depth, f"{o} = {d}.get({val}, 0)")
-        g.emit(depth, f"{d}[{val}] = {o} + {k}")
-        g.emit(depth, f"if {o}: {h} -= _hash(({val}, {o}))")
-        g.emit(depth, f"{h} += _hash(({val}, {o} + {k}))")
+    def emit_add_inline(d: str, h: str, val: str, k: Any, depth: int) -> None:
+        g.emit(depth, f"{d}[{val}] = {d}.get({val}, 0) + {k}")
+        g.emit(depth, f"{h} += {'' if k == 1 else f'{k} * '}_hash(({val},))")
 
     touched = sorted(set(ins) | set(outs) | resets)
 

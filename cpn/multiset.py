@@ -46,9 +46,11 @@ class MultiSet:
     Iteration yields each value as many times as it occurs.
 
     Its hash is computed once, at birth: the exact integer sum of
-    ``hash((value, multiplicity))`` over its items.  Python's tuple hash mixes
-    each item well, and a sum (unlike an XOR) does not cancel equal items; it
-    can be updated incrementally when the engine builds a successor marking.
+    ``multiplicity * hash((value,))`` over its items.  Python's tuple hash
+    mixes each value well, and a sum (unlike an XOR) does not cancel equal
+    items; adding or removing k copies of a value changes it by
+    ``k * hash((value,))``, which is how the engine updates it when it builds
+    a successor marking.
     """
 
     __slots__ = ("_d", "_h", "_n")
@@ -78,7 +80,7 @@ class MultiSet:
         """Wrap a dict of positive counts without copying or checking (engine use)."""
         m = object.__new__(cls)
         m._d = d
-        m._h = _items_hash(d) if h is None else h
+        m._h = cls._hash_items(d) if h is None else h
         m._n = None
         return m
 
@@ -216,10 +218,22 @@ class MultiSet:
 
 
 def _items_hash(d: dict) -> int:
+    """The hash of an untimed multiset's ``{value: multiplicity}``."""
+    h = 0
+    for v, n in d.items():
+        h += n * hash((v,))
+    return h
+
+
+def _timed_items_hash(d: dict) -> int:
+    """The hash of a timed multiset's ``{value: timestamps}``."""
     h = 0
     for item in d.items():
         h += hash(item)
     return h
+
+
+MultiSet._hash_items = staticmethod(_items_hash)  # type: ignore[attr-defined]
 
 
 EMPTY = MultiSet()
@@ -380,3 +394,6 @@ def _show_time(t: float) -> str:
     if isinstance(t, float) and t.is_integer():
         return str(int(t))
     return str(t)
+
+
+TimedMultiSet._hash_items = staticmethod(_timed_items_hash)  # type: ignore[attr-defined]

@@ -92,3 +92,21 @@ def test_timed_multiset():
     assert pickle.loads(pickle.dumps(t)) == t
     with pytest.raises(MultiSetError):
         t.take(ms("c"))
+
+
+def test_engine_built_multisets_hash_like_fresh_ones():
+    """The incremental hashes of generated firing code equal hashes computed from scratch."""
+    from cpn.multiset import _items_hash
+    from models.classic import limit_protocol, philosophers
+
+    for net in (philosophers.coloured(4), limit_protocol.net(limit=2, packets=1)):
+        seen = {net.initial_state}
+        queue = [net.initial_state]
+        for s in queue[:300]:
+            for _, s2 in net.successors(s):
+                for m in s2.marking:
+                    if not hasattr(m, "timed_items"):
+                        assert m._h == _items_hash(m.counts()) and hash(m) == hash(MultiSet(m.counts()))
+                if s2 not in seen:
+                    seen.add(s2)
+                    queue.append(s2)
