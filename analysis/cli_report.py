@@ -114,7 +114,7 @@ def run(args: argparse.Namespace) -> int:
     failed = 0
     for name, r in zip(names, results):
         describe = getattr(r, "describe", None)
-        label = f"{name}: {_formula_text(r)}" if name else _formula_text(r)
+        label = f"{name}: {_shorten(_formula_text(r), 100)}" if name else _formula_text(r)
         if (args.out or args.format != "text") and (r.holds or not callable(describe)):
             print(f"{label}: {'true' if r.holds else 'false'}", file=stream)
         elif name and not r.holds:
@@ -130,6 +130,11 @@ def run(args: argparse.Namespace) -> int:
               "explored part only and are not conclusive (exit code 3; --allow-partial to accept)", file=sys.stderr)
         return 3
     return 0
+
+
+def _shorten(text: str, width: int) -> str:
+    """A formula text cut to *width* characters (the report has it whole)."""
+    return text if len(text) <= width else text[: width - 5] + " ..."
 
 
 def _formula_text(r: Any) -> str:

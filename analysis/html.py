@@ -54,6 +54,7 @@ th, td { border-bottom: 1px solid var(--line); padding: 4px 12px 4px 0; text-ali
 th { color: var(--muted); font-weight: 600; }
 td.num { text-align: right; font-variant-numeric: tabular-nums; }
 code, .mono { font-family: "SFMono-Regular", Menlo, Consolas, monospace; font-size: 12px; }
+td.mono, .prop code { overflow-wrap: anywhere; word-break: break-word; max-width: 60em; }
 .badge { display: inline-block; border-radius: 10px; padding: 1px 9px; font-size: 12px; font-weight: 600; color: #fff; }
 .ok { background: var(--ok); } .bad { background: var(--bad); } .warn { background: #a86b00; }
 .note { color: var(--muted); font-size: 13px; font-style: italic; }
