@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import inspect
 import importlib.util
 import os
 import sys
@@ -77,6 +78,13 @@ def _monitor_factory(spec: str, name: str) -> Any:
     else:
         module = importlib.import_module(path)
     f = getattr(module, name, None)
+    if f is None and hasattr(module, "__path__"):  # a package: try its submodule of that name
+        try:
+            f = importlib.import_module(f"{module.__name__}.{name}")
+        except ImportError:
+            f = None
+    if inspect.ismodule(f):  # a package whose monitors live in a submodule of that name
+        f = getattr(f, name, None)
     return f if callable(f) else None
 
 

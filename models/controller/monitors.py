@@ -58,6 +58,24 @@ class MeanCI(NamedTuple):
     missing: int
 
 
+def monitors(net: cpn.Net) -> list:
+    """The engine monitors ``cpn simulate models.controller:timed_net`` attaches:
+    the PMAC buffer level (time-weighted), segments executed, host requests
+    sent, and losses on the link.
+
+    >>> import models.controller as mc
+    >>> [m.name for m in monitors(mc.timed_net())]
+    ['buffer level', 'segments executed', 'requests sent', 'messages lost']
+    """
+    from cpn.monitors import CountTransitionOccurrences, DataCollection, MarkingSize
+
+    return [MarkingSize("PMAC'Buffer 1", name="buffer level"),
+            CountTransitionOccurrences("PMAC'Execute", name="segments executed"),
+            CountTransitionOccurrences("Communication'Send", name="requests sent"),
+            DataCollection("messages lost", lambda be, s: 1,
+                           transitions=["Communication'Lose Request", "Communication'Lose Response"])]
+
+
 def mean_ci(values: Sequence[float]) -> MeanCI:
     """Mean and 95 % Student-t half width of the finite values.
 
