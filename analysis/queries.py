@@ -134,25 +134,31 @@ def lower_integer_bound(ss: StateSpace, place: str | int) -> int:
     return min((m.size for m in _column(ss, place)), default=0)
 
 
-def upper_multiset_bound(ss: StateSpace, place: str | int) -> MultiSet:
-    """The smallest multiset that contains the (untimed) marking of *place* in every node."""
+def multiset_bounds(markings: Iterable[MultiSet]) -> tuple[dict[Any, int], dict[Any, int]]:
+    """``(upper, lower)`` as ``{value: count}``: the smallest multiset containing,
+    and the largest contained in, each of *markings* (untimed counts)."""
     up: dict[Any, int] = {}
-    for m in {id(m): m for m in _column(ss, place)}.values():
-        for v, c in m.items():
+    low: dict[Any, int] | None = None
+    for m in markings:
+        items = dict(m.items())
+        for v, c in items.items():
             if c > up.get(v, 0):
                 up[v] = c
-    return MultiSet(up)
+        if low is None:
+            low = items
+        elif low:
+            low = {v: min(c, items.get(v, 0)) for v, c in low.items() if items.get(v, 0)}
+    return up, low or {}
+
+
+def upper_multiset_bound(ss: StateSpace, place: str | int) -> MultiSet:
+    """The smallest multiset that contains the (untimed) marking of *place* in every node."""
+    return MultiSet(multiset_bounds({id(m): m for m in _column(ss, place)}.values())[0])
 
 
 def lower_multiset_bound(ss: StateSpace, place: str | int) -> MultiSet:
     """The largest multiset contained in the (untimed) marking of *place* in every node."""
-    low: dict[Any, int] | None = None
-    for m in {id(m): m for m in _column(ss, place)}.values():
-        items = dict(m.items())
-        low = items if low is None else {v: min(c, items.get(v, 0)) for v, c in low.items() if items.get(v, 0)}
-        if not low:
-            break
-    return MultiSet(low or {})
+    return MultiSet(multiset_bounds({id(m): m for m in _column(ss, place)}.values())[1])
 
 
 def home_markings(ss: StateSpace) -> list[int]:

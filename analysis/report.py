@@ -53,6 +53,7 @@ import numpy as np
 
 from cpn import MultiSet
 
+from .queries import home_markings, multiset_bounds
 from .scc import csr, scc_graph, strongly_connected
 from .statespace import StateSpace
 
@@ -158,23 +159,13 @@ def boundedness(ss: StateSpace) -> Boundedness:
         distinct = {id(m): m for m in column}.values()
         sizes = {id(m): m.size for m in distinct}
         per_marking += np.fromiter((sizes[id(m)] for m in column), dtype=np.int64, count=len(column))
-        up: dict[Any, int] = {}
-        low: dict[Any, int] | None = None
-        for m in distinct:
-            items = dict(m.items())
-            for v, c in items.items():
-                if c > up.get(v, 0):
-                    up[v] = c
-            if low is None:
-                low = items
-            elif low:
-                low = {v: min(c, items.get(v, 0)) for v, c in low.items() if items.get(v, 0)}
+        up, low = multiset_bounds(distinct)
         if sizes:
             integer[p.name] = (max(sizes.values()), min(sizes.values()))
         else:
             integer[p.name] = (0, 0)
         upper[p.name] = MultiSet(up)
-        lower[p.name] = MultiSet(low or {})
+        lower[p.name] = MultiSet(low)
         if up:
             max_in_place = max(max_in_place, max(up.values()))
     order = sorted(integer)
@@ -216,11 +207,8 @@ def _text(m: MultiSet, cs: Any) -> str:
 
 
 def home_properties(ss: StateSpace) -> HomeProperties:
-    g = scc_graph(ss)
-    if len(g.terminal) != 1:
-        return HomeProperties((), False)
-    members = tuple(g.members(g.terminal[0]))
-    return HomeProperties(members, len(members) == ss.num_nodes)
+    members = tuple(home_markings(ss))
+    return HomeProperties(members, bool(members) and len(members) == ss.num_nodes)
 
 
 def liveness(ss: StateSpace) -> LivenessProperties:
