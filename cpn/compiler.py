@@ -30,7 +30,7 @@ from typing import Any
 from .colours import ENUMERATION_LIMIT, ColourSet
 from .errors import CPNError, ColourError, InscriptionError
 from .flatten import FlatNet, FlatPlace, FlatTransition, same_colour_set
-from .inscriptions import Const, Pattern, Tuple, Var, parameters, term_list
+from .inscriptions import NOW, Const, Pattern, Tuple, Var, parameters, term_list
 from .multiset import MultiSet, TimedMultiSet, _items_hash
 from .state import BindingElement, State
 
@@ -276,6 +276,15 @@ def compile_transition(
     if callable(tr.delay):
         needed += [(v, "the transition delay") for v in parameters(tr.delay)]
 
+    # the reserved parameter `now`: the model time of the occurrence (CPN ML time())
+    for v, used in needed:
+        if v == NOW and (used == "the guard" or used.startswith("the input arc")):
+            raise InscriptionError(
+                f"{where}: the model time 'now' cannot be used in {used}: the time of an occurrence is "
+                f"known only when it occurs; use 'now' in output arcs, the code segment or delays"
+            )
+    needed = [(v, used) for v, used in needed if v != NOW]
+
     free: list[str] = []
     for v, used in needed:
         if v in bound or v in code_outputs or v in free:
@@ -308,7 +317,7 @@ def compile_transition(
         g.ns[name] = fn
 
     def vname(v: str) -> str:
-        return f"v_{v}"
+        return "now" if v == NOW else f"v_{v}"
 
     def value_code(pat: Any) -> str:
         if isinstance(pat, Var):
@@ -478,6 +487,8 @@ def compile_transition(
     def gen_enum(fused: bool) -> str:
         g.lines = []
         g.emit(0, "def succ(M):" if fused else "def enum(M):")
+        if fused:
+            g.emit(1, "now = 0")
         depth = 1
         g.emit(depth, "try:")
         depth = 2

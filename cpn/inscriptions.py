@@ -18,6 +18,11 @@ callable of input variables whose result binds the declared output variables:
 a dict, a tuple in the order of ``outputs``, or the single value when there
 is one output.  A **delay** is a number or a callable.
 
+The parameter name ``now`` is reserved: a callable of an output arc, a code
+segment or a delay that names it receives the model time of the occurrence
+(CPN ML's ``time()``).  Guards and input arcs cannot use it: the time of an
+occurrence is known only when it occurs.
+
 >>> from cpn.colours import index
 >>> PH = index("PH", 1, 5)
 >>> p = var("p", PH)
@@ -50,6 +55,9 @@ __all__ = [
     "P_NORMAL",
     "P_LOW",
 ]
+
+#: The reserved parameter name through which inscriptions read the model time.
+NOW = "now"
 
 #: CPN Tools' priorities: a smaller number is a higher priority.
 P_HIGH = 100
@@ -86,6 +94,10 @@ class Var(Pattern):
         if not isinstance(name, str) or not name.isidentifier() or name.startswith("_"):
             raise InscriptionError(
                 f"variable name {name!r} must be a Python identifier not starting with '_'"
+            )
+        if name == "now":
+            raise InscriptionError(
+                "variable name 'now' is reserved: inscriptions name it to read the model time"
             )
         if colour_set is not None and not isinstance(colour_set, ColourSet):
             raise InscriptionError(

@@ -93,7 +93,7 @@ def _identifier(name: str, taken: set[str]) -> str:
     s = re.sub(r"\W", "_", name)
     if not s or s[0].isdigit() or s[0] == "_":
         s = "v" + s
-    if keyword.iskeyword(s):
+    if keyword.iskeyword(s) or s == "now":  # "now" is the engine's model-time parameter
         s += "_"
     base, i = s, 2
     while s in taken:

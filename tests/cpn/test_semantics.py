@@ -497,3 +497,31 @@ def test_code_segment_outputs_are_checked_against_their_declared_colour_set():
     net = cpn.Net(top)
     with pytest.raises(ColourError, match=r"code segment bound output variable 'y' to 11, which is not in its colour set N"):
         net.successors(net.initial_state)
+
+
+def test_inscriptions_read_the_model_time_through_now():
+    T = colours.integer("T", 0, 100, timed=True)
+    top = cpn.Module("Top")
+    a = top.place("A", T, init=cpn.TimedMultiSet([(0, 7)]))
+    b = top.place("B", T)
+    x = var("x", T)
+    t = top.transition("Stamp", code=lambda x, now: now + 1, outputs=("y",),
+                       variables=[var("y", colours.integer("Y", 0, 100))])
+    top.arc(a, t, x)
+    top.arc(t, b, lambda now: now)        # the time of the occurrence as a token
+    top.arc(t, b, lambda y: y, delay=lambda now: now % 5)
+    net = cpn.Net(top)
+    s = net.fire(net.initial_state, net.enabled(net.initial_state)[0])
+    assert s.time == 7
+    assert net.tokens(s, "B").untimed() == ms(7, 8)
+    assert net.tokens(s, "B").timestamps(8) == (7 + 2,)
+
+
+def test_now_is_not_available_to_guards_and_reserved_as_a_variable():
+    top, a, b = simple([1])
+    t = top.transition("T", guard=lambda now: now > 3)
+    top.arc(a, t, 1)
+    with pytest.raises(InscriptionError, match="the model time 'now' cannot be used in the guard"):
+        cpn.Net(top)
+    with pytest.raises(InscriptionError, match="'now' is reserved"):
+        var("now", N)
