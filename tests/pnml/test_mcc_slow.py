@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from analysis import state_space
+from analysis import boundedness, state_space
 from cpn import pnml
 
 MCC = Path(__file__).resolve().parents[2].parent / "shared" / "reference" / "mcc"
@@ -44,15 +44,10 @@ OURS = {
 
 
 def figures(ss) -> tuple[int, int, int, int]:
-    in_place = per_marking = 0
-    for n in ss.nodes():
-        total = 0
-        for m in ss.state(n).marking:
-            total += m.size
-            for _, k in m.items():
-                in_place = max(in_place, k)
-        per_marking = max(per_marking, total)
-    return ss.num_nodes, ss.num_arcs, in_place, per_marking
+    """(states, edges, max tokens of one colour in one place, max tokens in one marking), the last
+    two from the standard report's boundedness section (the default MCC test computes them by hand)."""
+    b = boundedness(ss)
+    return ss.num_nodes, ss.num_arcs, b.max_tokens_in_place, b.max_tokens_per_marking
 
 
 @pytest.mark.parametrize("instance", sorted(OURS))
