@@ -913,14 +913,14 @@ class PartitionedResult:
             for k, ti, values, dst in p["graph"]:
                 by_src.setdefault(num[k], []).append((ti, values, dst))
         arcs = ArcStore()
-        index = store.index
+        find = store.find
         transitions = net.transitions
         expanded = self.expanded
         out_start = array("i", [0, 0])
         parent_arc = array("i", [0] * (len(store) + 1))
         for n in range(1, expanded + 1):
             for ti, values, dst in by_src.get(n, ()):
-                d = index[dst]
+                d = find(dst)
                 a = arcs.add(n, d, BindingElement(transitions[ti], tuple(values)))
                 if d != 1 and parent_arc[d] == 0:
                     parent_arc[d] = a

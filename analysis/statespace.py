@@ -1,7 +1,11 @@
 """State-space exploration and the :class:`StateSpace` it produces.
 
 :func:`state_space` explores breadth-first from ``net.initial_state`` using
-only ``net.successors`` (and ``net.condense`` for time condensation).  Nodes
+only the net's transition-system interface: ``net.successor_keys`` for
+untimed nets (successors in the store's terms: the generated code interns the
+place multisets that change, so known successors cost no objects),
+``net.successors`` for timed nets or with a branching option, and
+``net.condense`` for time condensation.  Nodes
 are markings (with model time for timed nets), numbered from 1 in the order
 found; arcs are binding elements, numbered from 1, so two binding elements
 leading to the same marking are two arcs (CPN Tools' count).
@@ -129,7 +133,7 @@ class StateSpace:
         """
         if self.condensed:
             state = self.net.condense(state)
-        return self._store.index.get(state)
+        return self._store.find(state)
 
     def is_expanded(self, n: int) -> bool:
         """Whether all arcs out of node *n* are in the space (not so for nodes
@@ -345,13 +349,23 @@ def state_space(
                           _time.perf_counter() - t0, condense)
 
     states = store.states
-    index = store.index
-    intern_ms = store._intern
+    keys = store.keys
+    index = store._index
+    tables, objs = store._tables, store._objs
+    add_key = store.add_key
     elements = arcs.elements
     ids = arcs._ids
     src_app, dst_app, bid_app = arcs.src.append, arcs.dst.append, arcs.bid.append
     par_app = parent_arc.append
     succ = net.successors
+    # places whose multiset an occurrence may replace: the transition's writes,
+    # or every place when condensation rebuilds the timed ones
+    every = tuple(range(len(net.places)))
+    writes = [every if condense else tuple(sorted(t.writes)) for t in net.transitions]
+    # untimed nets: the generated code interns the changed places itself and
+    # yields state keys (no multiset or state object for a known successor)
+    fast = not net.is_timed and branching is None
+    succ_keys = net.successor_keys
     limit_nodes = max_nodes if max_nodes is not None else -1
     limit_arcs = max_arcs if max_arcs is not None else -1
     deadline = t0 + max_seconds if max_seconds is not None else None
@@ -368,40 +382,37 @@ def state_space(
         while k < len(states):
             nodes_before = len(states) - 1
             parent = states[k]
-            parent_marking = parent.marking  # type: ignore[union-attr]
-            out = succ(parent)  # type: ignore[arg-type]
-            if branching is not None:
-                kept = _branch(out, branching)
-                if len(kept) != len(out):
-                    cut_by_branching = True
-                    cut_nodes.add(k)
-                out = kept
+            pm = parent[0]  # type: ignore[index]
+            pk = keys[k]
+            if fast:
+                out = succ_keys(pm, pk, store)
+            else:
+                out = succ(parent)  # type: ignore[arg-type]
+                if branching is not None:
+                    kept = _branch(out, branching)
+                    if len(kept) != len(out):
+                        cut_by_branching = True
+                        cut_nodes.add(k)
+                    out = kept
+                out = _keyed(out, pm, pk, writes, store, cond if condense else None)
             found = False
-            for be, s in out:
-                if condense:
-                    s = cond(s)
-                n = index.get(s)
+            for be, key in out:
+                n = index.get(key)
                 if n is None:
                     if len(states) - 1 == limit_nodes:
                         stop_reason = "max_nodes"
                         break
-                    shared = []
-                    for table, x, px in zip(intern_ms, s.marking, parent_marking):
-                        if x is not px:  # places the occurrence did not touch are shared already
-                            y = table.get(x)
-                            if y is None:
-                                table[x] = y = x
-                            x = y
-                        shared.append(x)
-                    st = State(tuple(shared), s.time)
-                    n = len(states)
-                    states.append(st)
-                    index[st] = n
+                    m = list(pm)
+                    for i in writes[be[0].index]:
+                        m[i] = objs[i][key[i]]
+                    st = State(tuple(m), key[-1])
+                    n = add_key(key, st)
                     par_app(len(arcs.src) + 1)
                     if stop is not None and stop(st):
                         found = True
                 b = ids.get(be)
                 if b is None:
+                    be = BindingElement(*be)
                     b = ids[be] = len(elements)
                     elements.append(be)
                 src_app(k)
@@ -452,10 +463,28 @@ def state_space(
 def _rollback(store: StateStore, arcs: ArcStore, parent_arc: array, out_start: array, nodes: int) -> None:
     """Undo a partly done expansion: back to *nodes* nodes and the arcs of finished nodes."""
     arcs.truncate(out_start[-1])
-    states, index = store.states, store.index
-    while len(states) - 1 > nodes:
-        index.pop(states.pop(), None)  # type: ignore[arg-type]
+    store.truncate(nodes)
     del parent_arc[nodes + 1:]
+
+
+def _keyed(out: list, pm: tuple, pk: tuple, writes: list, store: StateStore,
+           cond: Callable[[State], State] | None) -> list:
+    """``(binding element, state)`` pairs as ``(binding element, key)`` pairs,
+    the changed multisets interned in *store*."""
+    place_id = store.place_id
+    res = []
+    for be, s in out:
+        if cond is not None:
+            s = cond(s)
+        mk = s[0]
+        key = list(pk)
+        for i in writes[be.transition.index]:
+            x = mk[i]
+            if x is not pm[i]:
+                key[i] = place_id(i, x)
+        key[-1] = s[1]
+        res.append((be, tuple(key)))
+    return res
 
 
 def _branch(out: list, branching: int | Callable[[BindingElement], bool]) -> list:

@@ -35,59 +35,138 @@ import hashlib
 from array import array
 from typing import Any
 
-from cpn import BindingElement, State
+from cpn import BindingElement, MultiSet, State
 
 __all__ = ["StateStore", "ArcStore", "fingerprint", "canonical_text"]
 
 
 class StateStore:
-    """States in a list (node *n* at index *n*) and a dict state -> node."""
+    """States in a list (node *n* at index *n*) and an index from state keys to nodes.
 
-    __slots__ = ("states", "index", "_intern")
+    Each place's multisets are interned: the first multiset with given
+    contents becomes the canonical one and gets a small integer id (per
+    place).  A state's *key* is the tuple of its places' ids followed by its
+    model time, so the index hashes and compares tuples of ints, in C.
+    Interning itself looks a multiset up by its stored hash and compares the
+    contents (``dict == dict``, also in C): no Python-level ``__hash__`` or
+    ``__eq__`` runs while exploring.
+    """
+
+    __slots__ = ("states", "keys", "_index", "_tables", "_objs")
 
     def __init__(self) -> None:
         self.states: list[State | None] = [None]  # index 0 unused: nodes count from 1
-        self.index: dict[State, int] = {}
-        # one table per place index: equal multisets of *different* places may
-        # hold values of different colour sets that compare equal (1 == ph(1))
-        self._intern: list[dict[Any, Any]] = []
+        self.keys: list[tuple | None] = [None]    # node n's key
+        self._index: dict[tuple, int] = {}
+        # per place index: {multiset hash: id or [ids]} and the canonical multisets by id.
+        # Equal multisets of *different* places may hold values of different colour sets
+        # that compare equal (1 == ph(1)), hence one table per place.
+        self._tables: list[dict[int, Any]] = []
+        self._objs: list[list[Any]] = []
 
     def __len__(self) -> int:
         return len(self.states) - 1
 
+    def _grow(self, places: int) -> None:
+        while len(self._tables) < places:
+            self._tables.append({})
+            self._objs.append([])
+
+    def place_id(self, i: int, m: Any, add: bool = True) -> int | None:
+        """The id of multiset *m* on place *i* (interned if new and *add*; else ``None`` if unseen)."""
+        if i >= len(self._tables):
+            if not add:
+                return None
+            self._grow(i + 1)
+        table, objs = self._tables[i], self._objs[i]
+        h = m._h
+        e = table.get(h)
+        if e is not None:
+            for j in (e,) if e.__class__ is int else e:
+                y = objs[j]
+                if y is m or (y._d == m._d and y.__class__ is m.__class__):
+                    return j
+        if not add:
+            return None
+        j = len(objs)
+        objs.append(m)
+        if e is None:
+            table[h] = j
+        elif e.__class__ is int:
+            table[h] = [e, j]
+        else:
+            e.append(j)
+        return j
+
+    def intern_contents(self, i: int, d: dict, h: int, e: Any) -> int:
+        """The id of the untimed multiset with counts *d* and hash *h* on place *i*,
+        interned if new; *e* is ``table.get(h)`` (the generated code has looked already)."""
+        objs = self._objs[i]
+        if e is not None:
+            for j in (e,) if e.__class__ is int else e:
+                y = objs[j]
+                if y._d == d and y.__class__ is MultiSet:
+                    return j
+        j = len(objs)
+        objs.append(MultiSet._make(d, h))
+        table = self._tables[i]
+        if e is None:
+            table[h] = j
+        elif e.__class__ is int:
+            table[h] = [e, j]
+        else:
+            e.append(j)
+        return j
+
+    def key(self, state: State, add: bool = False) -> tuple | None:
+        """The key of *state* (``None`` if one of its multisets was never stored and not *add*)."""
+        ids = []
+        for i, m in enumerate(state[0]):
+            j = self.place_id(i, m, add)
+            if j is None:
+                return None
+            ids.append(j)
+        ids.append(state[1])
+        return tuple(ids)
+
+    def canonical(self, key: tuple) -> State:
+        """The state of *key*, built from the canonical multisets."""
+        objs = self._objs
+        return State(tuple([objs[i][j] for i, j in enumerate(key[:-1])]), key[-1])
+
     def find(self, state: State) -> int | None:
-        return self.index.get(state)
+        key = self.key(state)
+        return None if key is None else self._index.get(key)
 
     def add_new(self, state: State) -> int:
         """Add a state known to be absent; returns its node number."""
-        tables = self._intern
-        m = state.marking
-        while len(tables) < len(m):
-            tables.append({})
-        shared = []
-        for table, x in zip(tables, m):
-            y = table.get(x)
-            if y is None:
-                table[x] = y = x
-            shared.append(y)
-        st = State(tuple(shared), state.time)
+        self._grow(len(state[0]))
+        return self.add_key(self.key(state, add=True))  # type: ignore[arg-type]
+
+    def add_key(self, key: tuple, state: State | None = None) -> int:
+        """Add the state of *key* (known to be absent); *state* if given must be
+        made of the canonical multisets."""
         n = len(self.states)
-        self.states.append(st)
-        self.index[st] = n
+        self.states.append(self.canonical(key) if state is None else state)
+        self.keys.append(key)
+        self._index[key] = n
         return n
 
     def find_or_add(self, state: State) -> tuple[int, bool]:
         """``(node, is_new)``."""
-        n = self.index.get(state)
+        n = self.find(state)
         if n is not None:
             return n, False
         return self.add_new(state), True
 
     def truncate(self, num_nodes: int) -> None:
-        """Forget the nodes after *num_nodes* (used to roll back an interrupted expansion)."""
+        """Forget the nodes after *num_nodes* (used to roll back an interrupted expansion).
+
+        Multisets interned meanwhile stay interned (harmless: they are canonical
+        for their contents whether or not a stored state uses them)."""
         while len(self.states) - 1 > num_nodes:
-            st = self.states.pop()
-            del self.index[st]  # type: ignore[arg-type]
+            self.states.pop()
+            del self._index[self.keys.pop()]  # type: ignore[arg-type]
 
 
 class ArcStore:

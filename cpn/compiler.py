@@ -31,7 +31,7 @@ from .colours import ENUMERATION_LIMIT, ColourSet
 from .errors import CPNError, ColourError, InscriptionError
 from .flatten import FlatNet, FlatPlace, FlatTransition, same_colour_set
 from .inscriptions import NOW, Const, Pattern, Tuple, Var, parameters, term_list
-from .multiset import MultiSet, TimedMultiSet, _items_hash
+from .multiset import MultiSet, TimedMultiSet, _items_hash, _token_memo, token_hash
 from .state import BindingElement, State
 
 __all__ = ["CompiledTransition", "compile_transition"]
@@ -52,6 +52,7 @@ class CompiledTransition:
     outputs: frozenset[int]
     namespace: dict = field(repr=False, default_factory=dict)
     source: str = field(repr=False, default="")
+    explore: Callable | None = field(repr=False, default=None)
 
 
 def _num(x: Any) -> bool:
@@ -313,7 +314,7 @@ def compile_transition(
                      ("_put", _put), ("_code_out", _code_out), ("_IE", InscriptionError),
                      ("_CPNError", CPNError), ("_MSType", MultiSet), ("_TMSType", TimedMultiSet),
                      ("_onew", object.__new__), ("_nonneg", _nonneg), ("_tnew", tuple.__new__), ("_BE", BindingElement),
-                     ("_State", State), ("_T", None), ("_hash", hash), ("_ihash", _items_hash)):
+                     ("_State", State), ("_T", None), ("_hget", _token_memo.get), ("_th", token_hash), ("_ihash", _items_hash)):
         g.ns[name] = fn
 
     def vname(v: str) -> str:
@@ -366,14 +367,14 @@ def compile_transition(
     def emit_sub_inline(d: str, h: str, val: str, k: Any, depth: int) -> None:
         o = g.tmp("_o")
         g.emit(depth, f"{o} = {d}[{val}]")
-        g.emit(depth, f"{h} -= {'' if k == 1 else f'{k} * '}_hash(({val},))")
+        g.emit(depth, f"{h} -= {'' if k == 1 else f'{k} * '}(_hget({val}) or _th({val}))")
         g.emit(depth, f"if {o} > {k}: {d}[{val}] = {o} - {k}")
         g.emit(depth, f"elif {o} == {k}: del {d}[{val}]")
         g.emit(depth, f"else: raise KeyError({val})")
 
     def emit_add_inline(d: str, h: str, val: str, k: Any, depth: int) -> None:
         g.emit(depth, f"{d}[{val}] = {d}.get({val}, 0) + {k}")
-        g.emit(depth, f"{h} += {'' if k == 1 else f'{k} * '}_hash(({val},))")
+        g.emit(depth, f"{h} += {'' if k == 1 else f'{k} * '}(_hget({val}) or _th({val}))")
 
     touched = sorted(set(ins) | set(outs) | resets)
 
@@ -398,7 +399,7 @@ def compile_transition(
                 g.emit(depth, f"if not _tdelay >= 0: raise {g.const(_delay_error, '_de')}(_tdelay, {where!r}, 'the transition delay')")
             else:
                 g.emit(depth, f"_tdelay = {tr.delay!r}")
-        g.emit(depth, "L = list(M)")
+        g.emit(depth, "K = list(PK)" if cache.get("__explore__") else "L = list(M)")
         for pidx in touched:
             pl = places[pidx]
             timed = pl.colour_set.timed
@@ -479,14 +480,28 @@ def compile_transition(
                         emit_add_inline(d, h, r, k, depth + 1)
             if timed:
                 g.emit(depth, f"L[{pidx}] = _TMS({d})")
+            elif cache.get("__explore__"):
+                # intern the new contents on the place: the id goes into the key
+                e = g.tmp("_e")
+                g.emit(depth, f"{e} = _XT{pidx}.get({h})")
+                g.emit(depth, f"if {e}.__class__ is int and _XO{pidx}[{e}]._d == {d}: K[{pidx}] = {e}")
+                g.emit(depth, f"else: K[{pidx}] = _intern({pidx}, {d}, {h}, {e})")
             else:
                 m = g.tmp("_ms")
                 g.emit(depth, f"{m} = _onew(_MSType); {m}._d = {d}; {m}._h = {h}; {m}._n = None")
                 g.emit(depth, f"L[{pidx}] = {m}")
 
-    def gen_enum(fused: bool) -> str:
+    def gen_enum(mode: str) -> str:
+        """``"enum"``: the enabled bindings; ``"succ"``: fused with firing, yields
+        ``(binding element, state)``; ``"explore"``: fused with firing and with
+        interning the changed places in a state store, yields
+        ``((transition, values), key)``."""
+        fused = mode != "enum"
         g.lines = []
-        g.emit(0, "def succ(M):" if fused else "def enum(M):")
+        if mode == "explore":
+            g.emit(0, "def explore(M, PK, XT, XO, _intern):")
+        else:
+            g.emit(0, "def succ(M):" if fused else "def enum(M):")
         if fused:
             g.emit(1, "now = 0")
         depth = 1
@@ -495,6 +510,9 @@ def compile_transition(
         input_places = sorted(ins)
         for pidx in input_places:
             g.emit(depth, f"_P{pidx} = M[{pidx}]._d")
+        if mode == "explore":
+            for pidx in sorted(written):
+                g.emit(depth, f"_XT{pidx} = XT[{pidx}]; _XO{pidx} = XO[{pidx}]")
         for pidx, w in inhibitors:
             if w == 1:
                 g.emit(depth, f"if M[{pidx}]._d: return")
@@ -621,7 +639,12 @@ def compile_transition(
             emit_ready(depth, fail)
         assert not guards_left and not checks_left, (guards_left, checks_left)
         btuple = "(" + "".join(vname(v) + ", " for v in variables) + ")"
-        if fused:
+        if mode == "explore":
+            cache["__fused__"] = True
+            cache["__explore__"] = True
+            gen_apply_body(depth, cache, unpack=False)
+            g.emit(depth, f"yield (_T, {btuple}), tuple(K)")
+        elif fused:
             cache["__fused__"] = True
             gen_apply_body(depth, cache, unpack=False)
             g.emit(depth, f"yield _tnew(_BE, (_T, {btuple})), _tnew(_State, (tuple(L), 0))")
@@ -635,8 +658,16 @@ def compile_transition(
         g.emit(2, f"raise _IE(_explain(e, locals(), {where!r}, globals())) from e")
         return "\n".join(g.lines)
 
-    enum_src = gen_enum(False)
-    fused_src = gen_enum(True) if not timed_net else ''
+    # the places whose multiset an occurrence replaces (pure reads through
+    # double arcs with one inscription leave theirs alone)
+    written = set(resets)
+    for pidx in touched:
+        pl = places[pidx]
+        if (pl.colour_set.timed or pidx in resets or pidx not in in_arcs or pidx not in out_arcs
+                or not _same_arcs(in_arcs[pidx], out_arcs[pidx])):
+            written.add(pidx)
+    enum_src = gen_enum("enum")
+    fused_src = gen_enum("succ") + "\n\n" + gen_enum("explore") if not timed_net else ''
 
     # apply
     g.lines = []
@@ -659,12 +690,7 @@ def compile_transition(
     exec(compile(source, f"<cpn transition {ft.name}>", "exec"), ns)
 
     inputs = frozenset(ins) | frozenset(p for p, _ in inhibitors)
-    writes = set(resets)
-    for pidx in touched:
-        pl = places[pidx]
-        if (pl.colour_set.timed or pidx in resets or pidx not in in_arcs or pidx not in out_arcs
-                or not _same_arcs(in_arcs[pidx], out_arcs[pidx])):
-            writes.add(pidx)
+    writes = written
     return CompiledTransition(
         index=ft.index,
         name=ft.name,
@@ -672,6 +698,7 @@ def compile_transition(
         variables=variables,
         enum=ns["enum"],
         succ=ns.get("succ"),
+        explore=ns.get("explore"),
         namespace=ns,
         apply=ns["apply"],
         reads=frozenset(inputs),

@@ -36,7 +36,7 @@ from typing import Any
 from .colours import _generic_key, show_value
 from .errors import MultiSetError
 
-__all__ = ["MultiSet", "TimedMultiSet", "ms", "empty"]
+__all__ = ["MultiSet", "TimedMultiSet", "ms", "empty", "token_hash"]
 
 
 class MultiSet:
@@ -46,11 +46,14 @@ class MultiSet:
     Iteration yields each value as many times as it occurs.
 
     Its hash is computed once, at birth: the exact integer sum of
-    ``multiplicity * hash((value,))`` over its items.  Python's tuple hash
-    mixes each value well, and a sum (unlike an XOR) does not cancel equal
-    items; adding or removing k copies of a value changes it by
-    ``k * hash((value,))``, which is how the engine updates it when it builds
-    a successor marking.
+    ``multiplicity * token_hash(value)`` over its items.  A sum (unlike an
+    XOR) does not cancel equal items, and adding or removing k copies of a
+    value changes it by ``k * token_hash(value)``, which is how the engine
+    updates it when it builds a successor marking.  :func:`token_hash`
+    passes Python's hash through a 64-bit finaliser first: Python's hashes
+    of small ints and of tuples of them are nearly linear in the values, so
+    their plain sums collide (the 4,096 subsets of 1..12 would get only
+    1,358 distinct sums) and every state-store look-up pays for it.
     """
 
     __slots__ = ("_d", "_h", "_n")
@@ -217,11 +220,58 @@ class MultiSet:
         return self.text()
 
 
+_M64 = (1 << 64) - 1
+_MEMO_LIMIT = 1 << 20  # values remembered by token_hash (a cache: the hash does not depend on it)
+_token_memo: dict = {}
+_item_memo: dict = {}
+
+
+def _mix(h: int) -> int:
+    """SplitMix64's finaliser: a bijection of 64-bit words that spreads every input bit."""
+    h &= _M64
+    h = ((h ^ (h >> 30)) * 0xBF58476D1CE4E5B9) & _M64
+    h = ((h ^ (h >> 27)) * 0x94D049BB133111EB) & _M64
+    return h ^ (h >> 31)
+
+
+def token_hash(value: Any) -> int:
+    """The well-mixed hash of one token value; an untimed multiset's hash is
+    the sum of its tokens' ``token_hash``.
+
+    Equal values (``1``, ``ph(1)``, ``True``) get equal hashes, as Python
+    requires; the result depends on the value only (it is memoised, but the
+    memo is a cache).
+
+    >>> token_hash(1) == token_hash(1.0) != token_hash(2)
+    True
+    >>> hash(ms(1, 2, 2)) == hash(token_hash(1) + 2 * token_hash(2))
+    True
+    """
+    h = _token_memo.get(value)
+    if h is None:
+        h = _mix(hash((value,)))
+        if len(_token_memo) < _MEMO_LIMIT:
+            _token_memo[value] = h
+    return h
+
+
+def _item_hash(item: tuple) -> int:
+    """The well-mixed hash of a timed multiset's ``(value, timestamps)`` item."""
+    h = _item_memo.get(item)
+    if h is None:
+        h = _mix(hash(item))
+        if len(_item_memo) < _MEMO_LIMIT:
+            _item_memo[item] = h
+    return h
+
+
 def _items_hash(d: dict) -> int:
     """The hash of an untimed multiset's ``{value: multiplicity}``."""
     h = 0
+    get = _token_memo.get
     for v, n in d.items():
-        h += n * hash((v,))
+        x = get(v)
+        h += n * (token_hash(v) if x is None else x)
     return h
 
 
@@ -229,7 +279,7 @@ def _timed_items_hash(d: dict) -> int:
     """The hash of a timed multiset's ``{value: timestamps}``."""
     h = 0
     for item in d.items():
-        h += hash(item)
+        h += _item_hash(item)
     return h
 
 

@@ -41,7 +41,7 @@ from collections.abc import Iterable, Mapping
 from typing import Any
 
 from .compiler import CompiledTransition, compile_transition
-from .errors import ModelError, NotEnabledError, UnknownElementError
+from .errors import CPNError, ModelError, NotEnabledError, UnknownElementError
 from .flatten import flatten
 from .inscriptions import Var
 from .module import Module
@@ -336,6 +336,31 @@ class Net:
             return []
         t, ready = self._enabled_timed(state)
         return [(be, self._occur(state, be, t)) for be, _ in ready]
+
+    def successor_keys(self, marking: tuple, key: tuple, store: Any) -> list[tuple[tuple, tuple]]:
+        """The successors of an untimed state in a state store's terms (what
+        :func:`analysis.state_space` calls instead of :meth:`successors`).
+
+        *marking* is made of the store's canonical multisets and *key* is its
+        store key (one id per place, then the time).  Returns
+        ``((transition instance, values), successor key)`` pairs, in the order
+        and with the priorities of :meth:`successors`; the generated code
+        interns the multisets that change in *store* (its ``_tables``,
+        ``_objs`` and ``intern_contents``), so a successor that is already
+        known costs no multiset or state object.  ``(transition, values)``
+        equals (and hashes like) the :class:`BindingElement`.
+        """
+        if self.is_timed:
+            raise CPNError(f"net {self.name} is timed: successor_keys is for untimed nets, use successors")
+        comp = self._compiled
+        tables, objs, intern = store._tables, store._objs, store.intern_contents
+        for _, group in self._groups:
+            out: list = []
+            for i in group:
+                out.extend(comp[i].explore(marking, key, tables, objs, intern))
+            if out:
+                return out
+        return []
 
     def binding_element(self, transition: str | int, **binding: Any) -> BindingElement:
         """Make a binding element from a transition name and variable values."""

@@ -183,6 +183,12 @@ def test_keyboard_interrupt_gives_partial(phil5):
                 raise KeyboardInterrupt
             return real(s)
 
+        def successor_keys(self, m, key, store):
+            calls["n"] += 1
+            if calls["n"] == 20:
+                raise KeyboardInterrupt
+            return phil5.successor_keys(m, key, store)
+
     ss = state_space(Interrupting())  # type: ignore[arg-type]
     assert ss.status == "Partial" and ss.stop_reason == "interrupted"
     assert ss.num_expanded == 19
@@ -200,15 +206,21 @@ def test_interrupt_in_mid_node_rolls_back(phil5):
         def __getattr__(self, name):
             return getattr(phil5, name)
 
-        def successors(self, s):
+        @staticmethod
+        def _cut(out):
             Mid.calls += 1
-            out = real(s)
             if Mid.calls == 5:
                 def gen():
                     yield out[0]
                     raise KeyboardInterrupt
                 return gen()
             return out
+
+        def successors(self, s):
+            return self._cut(real(s))
+
+        def successor_keys(self, m, key, store):
+            return self._cut(phil5.successor_keys(m, key, store))
 
     ss = state_space(Mid())  # type: ignore[arg-type]
     assert ss.stop_reason == "interrupted" and ss.num_expanded == 4
