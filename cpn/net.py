@@ -149,8 +149,13 @@ class Net:
             f"net {self.name} has no place {name!r}; place instances: {[p.name for p in self.places][:20]}"
         )
 
-    def transition(self, name: str | int) -> TransitionInstance:
-        """A transition instance by name (``"Module'Trans 1"`` or a unique bare name) or index."""
+    def transition(self, name: str | int | TransitionInstance) -> TransitionInstance:
+        """A transition instance by name (``"Module'Trans 1"`` or a unique bare name),
+        index, or the instance itself (checked to belong to this net)."""
+        if isinstance(name, TransitionInstance):
+            if 0 <= name.index < len(self.transitions) and self.transitions[name.index] is name:
+                return name
+            raise UnknownElementError(f"transition instance {name.name} belongs to another net than {self.name}")
         if isinstance(name, int):
             return self.transitions[name]
         if name in self._trans_alias:
@@ -166,7 +171,7 @@ class Net:
             f"{[t.name for t in self.transitions][:20]}"
         )
 
-    def source(self, transition: str | int) -> str:
+    def source(self, transition: str | int | TransitionInstance) -> str:
         """The generated Python source of a transition instance."""
         return self._compiled[self.transition(transition).index].source
 

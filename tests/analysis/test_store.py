@@ -35,3 +35,95 @@ def test_different_states_differ():
     net = philosophers.coloured(3)
     states = {s for _, s in net.successors(net.initial_state)}
     assert len({fingerprint(s) for s in states}) == len(states)
+
+
+# -- the id-keyed store and the explorer's fast path ---------------------------
+
+import pytest  # noqa: E402
+
+import cpn  # noqa: E402
+import cpn.multiset as _msmod  # noqa: E402
+from analysis import state_space  # noqa: E402
+from analysis.store import StateStore  # noqa: E402
+from models.classic import limit_protocol, resource_allocation  # noqa: E402
+
+
+def _features_net() -> cpn.Net:
+    """Priorities, inhibitor and reset arcs, a pure read (double arc), a code
+    segment, a free variable and multiplicities: every shape the generated
+    successor code takes."""
+    N = cpn.colours.integer("N", 0, 3)
+    x, y, z = cpn.var("x", N), cpn.var("y", N), cpn.var("z", N)
+    top = cpn.Module("F")
+    a = top.place("A", N, init=[0, 1, 1, 2])
+    b = top.place("B", N)
+    c = top.place("C", N, init=[3])
+    r = top.place("R", N)
+    t1 = top.transition("Move", guard=lambda x: x < 3)
+    top.arc(a, t1, x)
+    top.arc(t1, b, lambda x: cpn.ms(x, (x + 1) % 4))
+    top.arc(c, t1, z, both=True)                       # pure read
+    top.inhibitor(r, t1, weight=2)
+    t2 = top.transition("Pack", code=lambda x: (x * 2) % 4, outputs=("y",))
+    top.arc(b, t2, x)
+    top.arc(t2, r, y)
+    t3 = top.transition("Flush", priority=cpn.P_HIGH, guard=lambda x, y: x + y == 3)
+    top.arc(r, t3, x)
+    top.reset(b, t3)
+    top.arc(t3, a, y)                                   # y is free: enumerated over N
+    return cpn.Net(top)
+
+
+def _graph(ss):
+    # states as canonical texts: multisets built under different hash
+    # functions (the collision test) do not compare equal to each other
+    # functions (the collision test) do not compare equal to each other, and
+    # transition instances of two builds of a model differ, hence names
+    arcs = [(src, dst, be.transition.name, be.values) for src, dst, be in map(ss.arc, ss.arcs())]
+    return [canonical_text(ss.state(n)) for n in ss.nodes()], arcs
+
+
+MODELS = [lambda: philosophers.coloured(4), simple_protocol.net, resource_allocation.net,
+          lambda: limit_protocol.net(1, 10), _features_net]
+
+
+@pytest.mark.parametrize("make", MODELS)
+def test_fast_path_equals_the_successors_path(make):
+    # branching that keeps everything sends the explorer through net.successors
+    net = make()
+    fast = state_space(net)
+    slow = state_space(net, branching=10**9)
+    assert slow.status == fast.status == "Full"
+    assert _graph(fast) == _graph(slow)
+    for n in fast.nodes():
+        assert fast.node_of(fast.state(n)) == n
+
+
+@pytest.mark.parametrize("make", MODELS)
+def test_colliding_hashes_do_not_merge_states(make, monkeypatch):
+    # every token hash 0: every multiset of a place has hash 0, so every
+    # intern look-up meets a collision and must compare contents
+    normal = _graph(state_space(make()))
+    _msmod._token_memo.clear()
+    _msmod._item_memo.clear()
+    monkeypatch.setattr(_msmod, "_mix", lambda h: 0)
+    try:
+        net = make()
+        assert hash(net.initial_state.marking[0]) == 0
+        assert _graph(state_space(net)) == normal
+        assert _graph(state_space(net, branching=10**9)) == normal
+    finally:
+        _msmod._token_memo.clear()
+        _msmod._item_memo.clear()
+
+
+def test_place_ids_separate_equal_hashes():
+    store = StateStore()
+    a = cpn.MultiSet._make({1: 1}, 42)
+    b = cpn.MultiSet._make({2: 1}, 42)
+    c = cpn.MultiSet._make({1: 1}, 42)
+    assert store.place_id(0, a) == 0 and store.place_id(0, b) == 1 and store.place_id(0, c) == 0
+    assert store.place_id(0, cpn.MultiSet._make({3: 1}, 42), add=False) is None
+    assert store.intern_contents(0, {2: 1}, 42, store._tables[0].get(42)) == 1
+    assert store.intern_contents(0, {4: 1}, 42, store._tables[0].get(42)) == 2
+    assert store._objs[0][2].counts() == {4: 1} and store._objs[0][2]._h == 42

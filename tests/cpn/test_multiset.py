@@ -110,3 +110,19 @@ def test_engine_built_multisets_hash_like_fresh_ones():
                 if s2 not in seen:
                     seen.add(s2)
                     queue.append(s2)
+
+
+def test_multiset_hashes_are_well_mixed():
+    """Regression: summing Python's hashes of small ints (or of tuples of them)
+    gave the 4,096 subsets of 1..12 only 1,358 distinct multiset hashes, so
+    state-store look-ups walked long collision chains.  With token_hash every
+    subset, and every multiset of pairs with multiplicities up to 2, differs."""
+    from itertools import combinations, product
+
+    subsets = [MultiSet(c) for r in range(13) for c in combinations(range(1, 13), r)]
+    assert len({hash(m) for m in subsets}) == len(subsets) == 4096
+    pairs = [(i, j) for i in range(3) for j in range(3)]
+    counted = [MultiSet(dict(zip(pairs, ns))) for ns in product(range(3), repeat=len(pairs))]
+    assert len({hash(m) for m in counted}) == len(counted) == 3 ** 9
+    timed = [TimedMultiSet([(v, t) for v in c for t in (0, 1)]) for r in range(8) for c in combinations(range(7), r)]
+    assert len({hash(m) for m in timed}) == len(timed) == 128

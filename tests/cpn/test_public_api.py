@@ -25,3 +25,16 @@ def test_engine_api_doc_names_exist():
 
 def test_version():
     assert cpn.__version__.count(".") == 2
+
+
+def test_transition_lookup_accepts_its_own_instances():
+    import pytest
+
+    from models.classic import philosophers
+
+    net, other = philosophers.coloured(3), philosophers.coloured(3)
+    t = net.transitions[1]
+    assert net.transition(t) is t and net.transition(t.name) is t and net.transition(1) is t
+    assert "def explore(" in net.source(t) and "def succ(" in net.source(t)
+    with pytest.raises(cpn.UnknownElementError, match="another net"):
+        other.transition(t)
