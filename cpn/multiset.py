@@ -221,7 +221,7 @@ class MultiSet:
 
 
 _M64 = (1 << 64) - 1
-_MEMO_LIMIT = 1 << 20  # values remembered by token_hash (a cache: the hash does not depend on it)
+_MEMO_LIMIT = 1 << 16  # entries kept by the hash memos (caches: emptied when full, so memory stays bounded)
 _token_memo: dict = {}
 _item_memo: dict = {}
 
@@ -250,8 +250,9 @@ def token_hash(value: Any) -> int:
     h = _token_memo.get(value)
     if h is None:
         h = _mix(hash((value,)))
-        if len(_token_memo) < _MEMO_LIMIT:
-            _token_memo[value] = h
+        if len(_token_memo) >= _MEMO_LIMIT:
+            _token_memo.clear()  # the same dict: generated code holds its .get
+        _token_memo[value] = h
     return h
 
 
@@ -260,8 +261,9 @@ def _item_hash(item: tuple) -> int:
     h = _item_memo.get(item)
     if h is None:
         h = _mix(hash(item))
-        if len(_item_memo) < _MEMO_LIMIT:
-            _item_memo[item] = h
+        if len(_item_memo) >= _MEMO_LIMIT:
+            _item_memo.clear()
+        _item_memo[item] = h
     return h
 
 
@@ -278,8 +280,10 @@ def _items_hash(d: dict) -> int:
 def _timed_items_hash(d: dict) -> int:
     """The hash of a timed multiset's ``{value: timestamps}``."""
     h = 0
+    get = _item_memo.get
     for item in d.items():
-        h += _item_hash(item)
+        x = get(item)
+        h += _item_hash(item) if x is None else x
     return h
 
 
