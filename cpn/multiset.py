@@ -392,14 +392,32 @@ class TimedMultiSet(MultiSet):
         return TimedMultiSet._make(d)
 
     def shifted(self, dt: float, floor: float | None = 0) -> "TimedMultiSet":
-        """Timestamps moved by *dt*, those below *floor* raised to it."""
+        """Timestamps moved by *dt*, those below *floor* raised to it.
+
+        Returns *self* when nothing moves (e.g. tokens already at the floor),
+        so time condensation keeps untouched places identical.
+
+        >>> t = TimedMultiSet([("a", 0), ("b", 7)])
+        >>> t.shifted(-5)
+        1`"a"@0+++1`"b"@2
+        >>> u = t.shifted(-5)
+        >>> u.shifted(0) is u
+        True
+        >>> a = TimedMultiSet([("a", 0)])
+        >>> a.shifted(-5) is a
+        True
+        """
         d = {}
+        same = True
         for v, ts in self._d.items():
-            new = [t + dt for t in ts]
-            if floor is not None:
-                new = [floor if t < floor else t for t in new]
-            d[v] = tuple(new)
-        return TimedMultiSet._make(d)
+            if floor is None:
+                new = tuple([t + dt for t in ts])
+            else:
+                new = tuple([floor if t + dt < floor else t + dt for t in ts])
+            if same and new != ts:
+                same = False
+            d[v] = new
+        return self if same else TimedMultiSet._make(d)
 
     def __add__(self, other: Any) -> "TimedMultiSet":
         if not isinstance(other, TimedMultiSet):

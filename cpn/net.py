@@ -226,12 +226,18 @@ class Net:
         if not self.is_timed:
             return state
         now = state.time
-        if not now and all(all(t >= 0 for _, t in state.marking[i].timed_items()) for i in self._timed_places):
-            return state
-        m = list(state.marking)
+        marking = state.marking
+        m = None
         for i in self._timed_places:
-            if m[i]:
-                m[i] = m[i].shifted(-now, 0)
+            x = marking[i]
+            if x:
+                y = x.shifted(-now, 0)
+                if y is not x:  # shifted() returns the multiset itself when nothing moves
+                    if m is None:
+                        m = list(marking)
+                    m[i] = y
+        if m is None:
+            return state if not now else State(marking, 0)
         return State(tuple(m), 0)
 
     # -- enabling and firing -------------------------------------------------
