@@ -921,6 +921,8 @@ class PartitionedResult:
         for n in range(1, expanded + 1):
             for ti, values, dst in by_src.get(n, ()):
                 d = find(dst)
+                if d is None:  # pragma: no cover - committed arcs point to committed states
+                    raise CPNError(f"partition {pi}: an arc of node {n} leads to a state no partition stored")
                 a = arcs.add(n, d, BindingElement(transitions[ti], tuple(values)))
                 if d != 1 and parent_arc[d] == 0:
                     parent_arc[d] = a

@@ -4,8 +4,9 @@
 only the net's transition-system interface: ``net.successor_keys`` for
 untimed nets (successors in the store's terms: the generated code interns the
 place multisets that change, so known successors cost no objects),
-``net.successors`` for timed nets or with a branching option, and
-``net.condense`` for time condensation.  Nodes
+``net.successors`` for timed nets, with a branching option, or when the net
+overrides ``successors`` (a subclass or wrapper that reduces or filters them),
+and ``net.condense`` for time condensation.  Nodes
 are markings (with model time for timed nets), numbered from 1 in the order
 found; arcs are binding elements, numbered from 1, so two binding elements
 leading to the same marking are two arcs (CPN Tools' count).
@@ -364,7 +365,10 @@ def state_space(
     writes = [every if condense else tuple(sorted(t.writes)) for t in net.transitions]
     # untimed nets: the generated code interns the changed places itself and
     # yields state keys (no multiset or state object for a known successor)
-    fast = not net.is_timed and branching is None
+    # A net whose successors() is overridden (a reduction, a wrapper) is
+    # explored through it: the generated code would bypass the override.
+    fast = (not net.is_timed and branching is None and isinstance(net, cpn.Net)
+            and type(net).successors is cpn.Net.successors and "successors" not in vars(net))
     succ_keys = net.successor_keys
     limit_nodes = max_nodes if max_nodes is not None else -1
     limit_arcs = max_arcs if max_arcs is not None else -1

@@ -147,9 +147,12 @@ class StateStore:
         """Add the state of *key* (known to be absent); *state* if given must be
         made of the canonical multisets."""
         n = len(self.states)
-        self.states.append(self.canonical(key) if state is None else state)
+        st = self.canonical(key) if state is None else state
+        # keys first, the state last: a Ctrl-C between these lines leaves at most
+        # a key without its state, which truncate() cleans up
         self.keys.append(key)
         self._index[key] = n
+        self.states.append(st)
         return n
 
     def find_or_add(self, state: State) -> tuple[int, bool]:
@@ -162,11 +165,13 @@ class StateStore:
     def truncate(self, num_nodes: int) -> None:
         """Forget the nodes after *num_nodes* (used to roll back an interrupted expansion).
 
+        Tolerates a store caught half-way through :meth:`add_key` by a Ctrl-C.
         Multisets interned meanwhile stay interned (harmless: they are canonical
         for their contents whether or not a stored state uses them)."""
-        while len(self.states) - 1 > num_nodes:
-            self.states.pop()
-            del self._index[self.keys.pop()]  # type: ignore[arg-type]
+        del self.states[num_nodes + 1:]
+        keys, index = self.keys, self._index
+        while len(keys) - 1 > num_nodes:
+            index.pop(keys.pop(), None)
 
 
 class ArcStore:

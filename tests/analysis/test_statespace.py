@@ -183,12 +183,6 @@ def test_keyboard_interrupt_gives_partial(phil5):
                 raise KeyboardInterrupt
             return real(s)
 
-        def successor_keys(self, m, key, store):
-            calls["n"] += 1
-            if calls["n"] == 20:
-                raise KeyboardInterrupt
-            return phil5.successor_keys(m, key, store)
-
     ss = state_space(Interrupting())  # type: ignore[arg-type]
     assert ss.status == "Partial" and ss.stop_reason == "interrupted"
     assert ss.num_expanded == 19
@@ -219,14 +213,83 @@ def test_interrupt_in_mid_node_rolls_back(phil5):
         def successors(self, s):
             return self._cut(real(s))
 
-        def successor_keys(self, m, key, store):
-            return self._cut(phil5.successor_keys(m, key, store))
-
     ss = state_space(Mid())  # type: ignore[arg-type]
     assert ss.stop_reason == "interrupted" and ss.num_expanded == 4
     for n in ss.nodes():
         assert ss.node_of(ss.state(n)) == n
     assert all(ss.arc(a)[0] <= 4 for a in ss.arcs())
+
+
+def test_interrupts_on_the_generated_code_path(monkeypatch):
+    # a Net instance (not a wrapper) takes net.successor_keys: interrupt it
+    # between nodes and in the middle of a node
+    full = state_space(coloured_philosophers(5))
+    for mid in (False, True):
+        net = coloured_philosophers(5)
+        real = net.successor_keys
+        calls = {"n": 0}
+
+        def keys(m, key, store, real=real, calls=calls, mid=mid):
+            calls["n"] += 1
+            out = real(m, key, store)
+            if calls["n"] == 7:
+                if not mid:
+                    raise KeyboardInterrupt
+
+                def gen():
+                    yield out[0]
+                    raise KeyboardInterrupt
+                return gen()
+            return out
+
+        monkeypatch.setattr(net, "successor_keys", keys)
+        ss = state_space(net)
+        assert ss.stop_reason == "interrupted" and ss.num_expanded == 6
+        assert [ss.arc(a)[:2] for a in ss.arcs()] == [full.arc(a)[:2] for a in full.arcs()][:ss.num_arcs]
+        for n in ss.nodes():
+            assert ss.node_of(ss.state(n)) == n
+
+
+def test_interrupt_inside_the_store_keeps_it_consistent(monkeypatch):
+    # Ctrl-C lands between bytecodes: here between storing a key and its state
+    from analysis.store import StateStore
+
+    real = StateStore.add_key
+    calls = {"n": 0}
+
+    def half_add(self, key, state=None):
+        calls["n"] += 1
+        if calls["n"] == 30:
+            self.keys.append(key)
+            self._index[key] = len(self.states)
+            raise KeyboardInterrupt
+        return real(self, key, state)
+
+    monkeypatch.setattr(StateStore, "add_key", half_add)
+    ss = state_space(coloured_philosophers(5))
+    assert ss.stop_reason == "interrupted" and ss.status == "Partial"
+    assert len(ss._store.keys) == len(ss._store.states) == ss.num_nodes + 1
+    for n in ss.nodes():
+        assert ss.node_of(ss.state(n)) == n
+
+
+def test_an_overridden_successors_is_respected():
+    # a reduction that drops every Release occurrence: only Net.successors knows
+    class NoRelease(cpn.Net):
+        def successors(self, state):
+            return [(be, s) for be, s in super().successors(state) if be.transition.label != "Philosophers'Release"]
+
+    from models.classic.philosophers import coloured
+
+    base = coloured(4)
+    net = coloured(4)
+    net.__class__ = NoRelease
+    ss = state_space(net)
+    assert ss.status == "Full"
+    assert all(ss.arc(a)[2].transition.label != "Philosophers'Release" for a in ss.arcs())
+    full = state_space(base)
+    kept = [a for a in full.arcs() if full.arc(a)[2].transition.label != "Philosophers'Release"]
+    assert ss.num_arcs == len(kept) < full.num_arcs
 
 
 def test_timed_states_include_time_and_condense():
