@@ -76,6 +76,7 @@ __all__ = [
     "canonical_bytes",
     "decode_batch",
     "encode_batch",
+    "encode_keys",
     "partition_of",
     "partitioned_state_space",
     "state_digest",
@@ -331,18 +332,56 @@ class Partitioner:
             if d is None:
                 if len(cache) >= self._cache_size:
                     cache.clear()
-                d = cache[m] = hashlib.blake2b(_enc_ms(m).encode(), digest_size=8).digest()
+                d = cache[m] = place_digest(m)
             parts.append(d)
-        t = state[1]
-        if t != 0:
-            parts.append(_enc(t).encode())
-        return hashlib.blake2b(b"".join(parts), digest_size=8).digest()
+        return digest_of_parts(parts, state[1])
 
     def owner(self, state: State, partitions: int) -> int:
         return int.from_bytes(self.digest(state), "little") % partitions
 
 
 _DEFAULT = Partitioner()
+
+
+def place_digest(m: MultiSet) -> bytes:
+    """The stable 8-byte digest of one place's multiset (blake2b of its canonical encoding)."""
+    return hashlib.blake2b(_enc_ms(m).encode(), digest_size=8).digest()
+
+
+def digest_of_parts(parts: Sequence[bytes], time: Any) -> bytes:
+    """A state's digest from its places' :func:`place_digest` and its model time."""
+    if time != 0:
+        parts = [*parts, _enc(time).encode()]
+    return hashlib.blake2b(b"".join(parts), digest_size=8).digest()
+
+
+def encode_keys(store: Any, keys: Sequence[tuple]) -> bytes:
+    """:func:`encode_batch` of the states of *keys* in *store* (a
+    :class:`analysis.store.StateStore`), read straight from its canonical
+    multisets; the same bytes as ``encode_batch([store.canonical(k) for k in keys])``.
+    """
+    objs = store._objs
+    table: dict[tuple[int, int], int] = {}
+    entries: list[tuple[int, int, dict]] = []
+    rows = []
+    times = []
+    timed_net = False
+    for key in keys:
+        row = []
+        for p in range(len(key) - 1):
+            j = key[p]
+            i = table.get((p, j))
+            if i is None:
+                m = objs[p][j]
+                i = table[(p, j)] = len(entries)
+                entries.append((p, 1 if type(m) is not MultiSet else 0, m._d))
+            row.append(i)
+        rows.append(tuple(row))
+        t = key[-1]
+        times.append(t)
+        if t != 0:
+            timed_net = True
+    return pickle.dumps((entries, rows, times if timed_net else None), protocol=pickle.HIGHEST_PROTOCOL)
 
 
 # ---------------------------------------------------------------------------
@@ -447,27 +486,53 @@ class PartitionWorker:
 
     def __init__(self, spec: ModelSpec, index: int, partitions: int, keep: str = "states",
                  condense: bool = False) -> None:
+        from .statespace import explores_by_keys
+        from .store import StateStore
+
         self.net = spec.build()
         self.index = index
         self.partitions = partitions
         self.keep = keep
         self.condense = bool(condense and self.net.is_timed)
         self._part = Partitioner()
-        self.states: list[State] = []
-        self.ids: dict[State, int] = {}
+        # The partition's states live in a StateStore (node n = local id n - 1);
+        # successors, out-boxes and pending states are store keys, so
+        # deduplication hashes and compares tuples of ints.
+        self.store = StateStore()
+        self.store._grow(len(self.net.places))
+        self._by_keys = explores_by_keys(self.net)
+        every = tuple(range(len(self.net.places)))
+        self._writes = [every if self.condense else tuple(sorted(t.writes)) for t in self.net.transitions]
+        self._digests: list[list[bytes]] = [[] for _ in self.net.places]  # place digest by place id
         self.level_start = [0]        # level L's local ids: level_start[L] .. level_start[L+1]-1
         self.expanded = 0             # local ids < expanded are expanded (committed)
         self.arcs = 0
         self.dead: list[int] = []
-        self.graph: list[tuple[int, int, tuple, State]] = []  # (src local id, transition, values, target)
-        self._intern: dict[MultiSet, MultiSet] = {}
+        self.graph: list[tuple[int, int, tuple, tuple]] = []  # (src local id, transition, values, target key)
         self._retype = [value_retyper(p.colour_set) for p in self.net.places]
-        self._boxes: list[dict[State, None]] = [{} for _ in range(partitions)]
-        self._pending: dict[State, None] = {}
+        self._boxes: list[dict[tuple, None]] = [{} for _ in range(partitions)]
+        self._pending: dict[tuple, None] = {}
         self._p_arcs = 0
         self._p_dead: list[int] = []
-        self._p_graph: list[tuple[int, int, tuple, State]] = []
+        self._p_graph: list[tuple[int, int, tuple, tuple]] = []
         self._p_upto = 0
+
+    @property
+    def states(self) -> list[State]:
+        """The stored states, by local id."""
+        return self.store.states[1:]  # type: ignore[return-value]
+
+    def owner_of_key(self, key: tuple) -> int:
+        """The partition owning the state of *key* (the same as ``Partitioner.owner`` of the state)."""
+        objs, digests = self.store._objs, self._digests
+        parts = []
+        for p in range(len(key) - 1):
+            dp = digests[p]
+            j = key[p]
+            while len(dp) <= j:  # ids are given out in order: digest the new ones
+                dp.append(place_digest(objs[p][len(dp)]))
+            parts.append(dp[j])
+        return int.from_bytes(digest_of_parts(parts, key[-1]), "little") % self.partitions
 
     # -- rounds -------------------------------------------------------------
     def seed(self) -> int:
@@ -475,8 +540,9 @@ class PartitionWorker:
         s0 = self.net.initial_state
         if self.condense:
             s0 = self.net.condense(s0)
-        mine = self._part.owner(s0, self.partitions) == self.index
-        self._pending = {s0: None} if mine else {}
+        key = self.store.key(s0, add=True)
+        mine = self.owner_of_key(key) == self.index  # type: ignore[arg-type]
+        self._pending = {key: None} if mine else {}
         self.commit()  # every partition opens level 0, so levels line up
         return int(mine)
 
@@ -487,11 +553,17 @@ class PartitionWorker:
         *seconds* ran out first (the coordinator then aborts the round).
         Nothing is committed until :meth:`commit`.
         """
+        from .statespace import _keyed
+
         deadline = None if seconds is None else _time.perf_counter() + seconds
-        states = self.states
-        succ = self.net.successors
-        cond = self.net.condense if self.condense else None
-        owner = self._part.owner
+        store = self.store
+        states, keys = store.states, store.keys
+        net = self.net
+        by_keys = self._by_keys
+        succ_keys, succ = net.successor_keys, net.successors
+        cond = net.condense if self.condense else None
+        writes = self._writes
+        owner = self.owner_of_key
         P = self.partitions
         boxes = self._boxes
         graph = self.keep == "graph"
@@ -499,18 +571,20 @@ class PartitionWorker:
         p_dead = self._p_dead
         arcs = 0
         k = self.expanded
-        end = len(states)
+        end = len(states) - 1
         while k < end:
-            out = succ(states[k])
+            st, pk = states[k + 1], keys[k + 1]
+            if by_keys:
+                out = succ_keys(st[0], pk, store)  # type: ignore[index]
+            else:
+                out = _keyed(succ(st), st[0], pk, writes, store, cond)  # type: ignore[arg-type, index]
             if not out:
                 p_dead.append(k)
             arcs += len(out)
-            for be, s in out:
-                if cond is not None:
-                    s = cond(s)
-                boxes[owner(s, P) if P > 1 else 0][s] = None
+            for be, key in out:
+                boxes[owner(key) if P > 1 else 0][key] = None
                 if graph:
-                    p_graph.append((k, be.transition.index, be.values, s))
+                    p_graph.append((k, be[0].index, be[1], key))
             k += 1
             if deadline is not None and not (k & 63) and _time.perf_counter() >= deadline and k < end:
                 self._p_arcs, self._p_upto = arcs, k
@@ -523,7 +597,9 @@ class PartitionWorker:
 
         Batches are :func:`encode_batch` bytes, or lists of states with ``encode=False``.
         """
-        out = tuple(None if j == self.index else (encode_batch(list(b)) if encode else list(b))
+        store = self.store
+        out = tuple(None if j == self.index else
+                    (encode_keys(store, list(b)) if encode else [store.canonical(key) for key in b])
                     for j, b in enumerate(self._boxes))
         for j, b in enumerate(self._boxes):
             if j != self.index:
@@ -535,15 +611,23 @@ class PartitionWorker:
 
         Returns the number of new states (pending until :meth:`commit`).
         """
-        ids = self.ids
+        store = self.store
+        index = store._index
+        key_of = store.key
         pending = self._pending
         own = self._boxes[self.index]
         for batch in batches:
+            if batch is None:
+                for key in own:
+                    if key not in index:
+                        pending[key] = None
+                continue
             if isinstance(batch, bytes):
-                batch = decode_batch(batch, self._intern, self._retype)
-            for s in (own if batch is None else batch):
-                if s not in ids:
-                    pending[s] = None
+                batch = decode_batch(batch, None, self._retype)
+            for s in batch:
+                key = key_of(s, add=True)
+                if key not in index:
+                    pending[key] = None
         own.clear()
         return len(pending)
 
@@ -553,27 +637,19 @@ class PartitionWorker:
         self.arcs += self._p_arcs
         self.dead.extend(self._p_dead)
         self.graph.extend(self._p_graph)
-        states, ids, intern = self.states, self.ids, self._intern
-        for s in self._pending:
-            shared = []
-            for m in s[0]:
-                y = intern.get(m)
-                if y is None:
-                    intern[m] = y = m
-                shared.append(y)
-            st = State(tuple(shared), s[1])
-            ids[st] = len(states)
-            states.append(st)
-        self.level_start.append(len(states))
+        add = self.store.add_key
+        for key in self._pending:
+            add(key)
+        self.level_start.append(len(self.store))
         self._clear_pending()
-        return len(states)
+        return len(self.store)
 
     def abort(self) -> int:
         """Undo the round: the frontier stays unexpanded and nothing new is stored."""
         self._clear_pending()
         for b in self._boxes:
             b.clear()
-        return len(self.states)
+        return len(self.store)
 
     def _clear_pending(self) -> None:
         self._pending = {}
@@ -585,7 +661,7 @@ class PartitionWorker:
     # -- results --------------------------------------------------------------
     def summary(self) -> dict[str, Any]:
         return {
-            "nodes": len(self.states),
+            "nodes": len(self.store),
             "arcs": self.arcs,
             "expanded": self.expanded,
             "dead": len(self.dead),
@@ -599,7 +675,8 @@ class PartitionWorker:
         out: dict[str, Any] = {"states": self.states, "level_start": self.level_start,
                                "expanded": self.expanded, "dead": self.dead}
         if self.keep == "graph":
-            out["graph"] = self.graph
+            canonical = self.store.canonical
+            out["graph"] = [(k, ti, values, canonical(key)) for k, ti, values, key in self.graph]
         return out
 
     def ping(self) -> int:

@@ -365,10 +365,7 @@ def state_space(
     writes = [every if condense else tuple(sorted(t.writes)) for t in net.transitions]
     # untimed nets: the generated code interns the changed places itself and
     # yields state keys (no multiset or state object for a known successor)
-    # A net whose successors() is overridden (a reduction, a wrapper) is
-    # explored through it: the generated code would bypass the override.
-    fast = (not net.is_timed and branching is None and isinstance(net, cpn.Net)
-            and type(net).successors is cpn.Net.successors and "successors" not in vars(net))
+    fast = branching is None and explores_by_keys(net)
     succ_keys = net.successor_keys
     limit_nodes = max_nodes if max_nodes is not None else -1
     limit_arcs = max_arcs if max_arcs is not None else -1
@@ -469,6 +466,17 @@ def _rollback(store: StateStore, arcs: ArcStore, parent_arc: array, out_start: a
     arcs.truncate(out_start[-1])
     store.truncate(nodes)
     del parent_arc[nodes + 1:]
+
+
+def explores_by_keys(net: Any) -> bool:
+    """Whether explorers may use ``net.successor_keys`` instead of ``net.successors``.
+
+    Untimed :class:`cpn.Net` objects only; a net whose ``successors`` is
+    overridden (a reduction, a wrapper) is explored through it, since the
+    generated code would bypass the override.
+    """
+    return (isinstance(net, cpn.Net) and not net.is_timed
+            and type(net).successors is cpn.Net.successors and "successors" not in vars(net))
 
 
 def _keyed(out: list, pm: tuple, pk: tuple, writes: list, store: StateStore,

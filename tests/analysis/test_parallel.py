@@ -294,3 +294,34 @@ def test_inline_backend_object_is_reusable():
     a = partitioned_state_space(MODELS["distributed_database"], partitions=2, backend=be)
     b = partitioned_state_space(MODELS["limit_protocol"], partitions=3, backend=be)
     assert (a.nodes, b.nodes) == (28, 26)
+
+
+def test_worker_keys_route_and_encode_like_states():
+    # the worker routes and encodes store keys; both must agree with the
+    # state-level functions every other partition (and partition_of) uses
+    from analysis.parallel import ModelSpec, PartitionWorker, decode_batch, encode_batch, encode_keys, partition_of
+
+    for target, params, rounds in (("models.classic.philosophers:coloured", {"n": 4}, 12),
+                                   ("models.classic.timed_protocol:net", {}, 6)):
+        spec = ModelSpec(target, params)
+        net = spec.build()
+        home = partition_of(net.condense(net.initial_state), 3)  # the partition that owns the initial state
+        w = PartitionWorker(spec, home, 3, condense=True)
+        assert w.seed() == 1
+        routed = 0
+        for _ in range(rounds):
+            w.expand()
+            for j, batch in enumerate(w.take_outboxes(encode=False)):
+                if batch is not None:
+                    for s in batch:
+                        assert partition_of(s, 3) == j
+                        routed += 1
+            w.receive(None)
+            w.commit()
+        store = w.store
+        keys = store.keys[1:]
+        assert len(keys) >= 2 and routed >= 5
+        for key, s in zip(keys, w.states):
+            assert w.owner_of_key(key) == partition_of(s, 3) == home
+        assert encode_keys(store, keys) == encode_batch(w.states)
+        assert decode_batch(encode_keys(store, keys)) == w.states
