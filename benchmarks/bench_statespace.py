@@ -1,6 +1,6 @@
 """State-space generation, side by side with SNAKES, in one run.
 
-    python benchmarks/bench_statespace.py                 # N = 10, 12, 14 + LimitProtocol
+    python benchmarks/bench_statespace.py                 # N = 10, 12, 14 + LimitProtocol(3, 6), each vs SNAKES
     python benchmarks/bench_statespace.py --n 10 12 --snakes-seconds 60 --profile
 
 For each model: our CPU states/s (``time.process_time``), SNAKES' states/s
@@ -55,6 +55,57 @@ def snakes_philosophers(n: int):
     return net
 
 
+def snakes_limit_protocol(limit: int = 3, packets: int = 6):
+    """``models.classic.limit_protocol.net(limit, packets)`` in SNAKES.
+
+    Double arcs become test arcs; the free variable ``success`` of the two
+    transmit transitions is read (test arc) from a place holding ``True`` and
+    ``False``, so each value is a binding of its own as in CPN Tools; the
+    conditional outputs are ``Flush`` arcs of a list expression.  Same state
+    space: (2, 1) 26 / 53, (1, 10) 81 / 110, (3, 6) 13,215 / 52,784.
+    """
+    import snakes.plugins  # noqa: F401
+    from snakes.nets import Expression, Flush, PetriNet, Place, Test, Transition, Tuple, Value, Variable, dot
+
+    from models.classic.limit_protocol import all_packets
+
+    net = PetriNet(f"limit{limit}_{packets}")
+    net.globals["dot"] = dot
+    for name, init in (("PacketsToSend", all_packets(packets)), ("A", ()), ("B", ()), ("C", ()), ("D", ()),
+                       ("DataReceived", [""]), ("NextSend", [1]), ("NextRec", [1]), ("Limit", [dot] * limit),
+                       ("Success", [True, False])):
+        net.add_place(Place(name, list(init)))
+    n, d, k, data, ok = (Variable(x) for x in ("n", "d", "k", "data", "success"))
+    net.add_transition(Transition("SendPacket"))
+    net.add_input("PacketsToSend", "SendPacket", Test(Tuple([n, d])))
+    net.add_input("NextSend", "SendPacket", Test(n))
+    net.add_input("Limit", "SendPacket", Value(dot))
+    net.add_output("A", "SendPacket", Tuple([n, d]))
+    net.add_transition(Transition("TransmitPacket"))
+    net.add_input("A", "TransmitPacket", Tuple([n, d]))
+    net.add_input("Success", "TransmitPacket", Test(ok))
+    net.add_output("B", "TransmitPacket", Flush("[(n, d)] if success else []"))
+    net.add_output("Limit", "TransmitPacket", Flush("[] if success else [dot]"))
+    net.add_transition(Transition("ReceivePacket"))
+    net.add_input("B", "ReceivePacket", Tuple([n, d]))
+    net.add_input("DataReceived", "ReceivePacket", data)
+    net.add_input("NextRec", "ReceivePacket", k)
+    net.add_output("DataReceived", "ReceivePacket", Expression("data + d if n == k else data"))
+    net.add_output("NextRec", "ReceivePacket", Expression("k + 1 if n == k else k"))
+    net.add_output("C", "ReceivePacket", Expression("k + 1 if n == k else k"))
+    net.add_transition(Transition("TransmitAck"))
+    net.add_input("C", "TransmitAck", n)
+    net.add_input("Success", "TransmitAck", Test(ok))
+    net.add_output("D", "TransmitAck", Flush("[n] if success else []"))
+    net.add_output("Limit", "TransmitAck", Flush("[] if success else [dot]"))
+    net.add_transition(Transition("ReceiveAck"))
+    net.add_input("D", "ReceiveAck", n)
+    net.add_input("NextSend", "ReceiveAck", k)
+    net.add_output("NextSend", "ReceiveAck", n)
+    net.add_output("Limit", "ReceiveAck", Value(dot))
+    return net
+
+
 def run_ours(net: cpn.Net) -> tuple[int, int, float]:
     gc.collect()
     c0 = time.process_time()
@@ -74,14 +125,14 @@ def bytes_per_state(make) -> float:
     return peak / ss.num_nodes
 
 
-def run_snakes(n: int, limit: float) -> tuple[int, float, bool]:
-    """(states, cpu seconds, complete?) -- stops after *limit* CPU seconds."""
+def run_snakes(net, limit: float) -> tuple[int, float, bool]:
+    """(states, cpu seconds, complete?) of a SNAKES net -- stops after *limit* CPU seconds."""
     import warnings
 
     warnings.filterwarnings("ignore")
     from snakes.nets import StateGraph
 
-    g = StateGraph(snakes_philosophers(n))
+    g = StateGraph(net)
     c0 = time.process_time()
     count = 0
     complete = True
@@ -119,7 +170,7 @@ def main(argv: list[str] | None = None) -> int:
         row = {"model": f"philosophers N={n}", "nodes": nodes, "arcs": arcs, "ours_s": cpu,
                "ours_rate": nodes / cpu, "bytes_per_state": mem}
         if not args.no_snakes:
-            sn, scpu, complete = run_snakes(n, args.snakes_seconds)
+            sn, scpu, complete = run_snakes(snakes_philosophers(n), args.snakes_seconds)
             row.update(snakes_states=sn, snakes_s=scpu, snakes_rate=sn / scpu, snakes_complete=complete)
             row["ratio"] = row["ours_rate"] / row["snakes_rate"]
         rows.append(row)
@@ -134,6 +185,10 @@ def main(argv: list[str] | None = None) -> int:
             mem = bytes_per_state(limit_protocol.net)
             row = {"model": "LimitProtocol (3, 6)", "nodes": nodes, "arcs": arcs, "ours_s": cpu,
                    "ours_rate": nodes / cpu, "bytes_per_state": mem}
+            if not args.no_snakes:
+                sn, scpu, complete = run_snakes(snakes_limit_protocol(3, 6), args.snakes_seconds)
+                row.update(snakes_states=sn, snakes_s=scpu, snakes_rate=sn / scpu, snakes_complete=complete)
+                row["ratio"] = row["ours_rate"] / row["snakes_rate"]
             rows.append(row)
             _print_row(row)
     if args.profile and args.n:
