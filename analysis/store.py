@@ -88,32 +88,28 @@ class StateStore:
                     return j
         if not add:
             return None
-        j = len(objs)
-        objs.append(m)
-        if e is None:
-            table[h] = j
-        elif e.__class__ is int:
-            table[h] = [e, j]
-        else:
-            e.append(j)
-        return j
+        return self._new_id(i, m, h, e)
 
     def intern_contents(self, i: int, d: dict, h: int, e: Any) -> int:
         """The id of the untimed multiset with counts *d* and hash *h* on place *i*,
         interned if new; *e* is ``table.get(h)`` (the generated code has looked already)."""
-        objs = self._objs[i]
         if e is not None:
+            objs = self._objs[i]
             for j in (e,) if e.__class__ is int else e:
                 y = objs[j]
                 if y._d == d and y.__class__ is MultiSet:
                     return j
+        return self._new_id(i, MultiSet._make(d, h), h, e)
+
+    def _new_id(self, i: int, m: Any, h: int, e: Any) -> int:
+        """Make *m* (hash *h*, not yet interned; *e* its table entry) canonical on place *i*."""
+        objs = self._objs[i]
         j = len(objs)
-        objs.append(MultiSet._make(d, h))
-        table = self._tables[i]
+        objs.append(m)
         if e is None:
-            table[h] = j
+            self._tables[i][h] = j
         elif e.__class__ is int:
-            table[h] = [e, j]
+            self._tables[i][h] = [e, j]
         else:
             e.append(j)
         return j
