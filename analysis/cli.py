@@ -46,6 +46,13 @@ def main(argv: list[str] | None = None) -> int:
     except cpn.CPNError as e:
         print(f"cpn: error: {e}", file=sys.stderr)
         return 2
+    except BrokenPipeError:
+        # the reader of our output went away (``cpn report ... | head``): no traceback;
+        # point stdout at devnull so the interpreter's final flush does not fail again
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141  # 128 + SIGPIPE, as shells report it
     except KeyboardInterrupt:
         print("cpn: interrupted", file=sys.stderr)
         return 130

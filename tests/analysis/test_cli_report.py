@@ -143,3 +143,18 @@ def test_properties_on_a_partial_space_are_not_conclusive(tmp_path, capsys):
                      "--no-progress"]) == 0
     capsys.readouterr()
     assert cli.main(["report", str(model), "--prop", prop, "--no-progress"]) == 1
+
+
+def test_a_closed_pipe_ends_quietly(tmp_path):
+    # `cpn report ... | head -1`: the reader goes away
+    import subprocess
+    import sys
+
+    code = "from analysis.cli import main; import sys; sys.exit(main(sys.argv[1:]))"
+    p = subprocess.Popen([sys.executable, "-c", code, "report", "models.classic.simple_protocol:net",
+                          "--format", "html", "--out", str(tmp_path / "r.html"), "--prop", "EF dead",
+                          "--prop", "AG not dead"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    p.stdout.close()  # before the model is even loaded: the first line written hits a closed pipe
+    err = p.stderr.read().decode()
+    rc = p.wait()
+    assert "Traceback" not in err and rc == 141, (rc, err)
