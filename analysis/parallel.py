@@ -501,6 +501,7 @@ class PartitionWorker:
         self.store = StateStore()
         self.store._grow(len(self.net.places))
         self._by_keys = explores_by_keys(self.net)
+        self._cz: Any = None  # the time condenser, made at the first expansion
         every = tuple(range(len(self.net.places)))
         self._writes = [every if self.condense else tuple(sorted(t.writes)) for t in self.net.transitions]
         self._digests: list[list[bytes]] = [[] for _ in self.net.places]  # place digest by place id
@@ -553,7 +554,7 @@ class PartitionWorker:
         *seconds* ran out first (the coordinator then aborts the round).
         Nothing is committed until :meth:`commit`.
         """
-        from .statespace import _keyed
+        from .statespace import _Condenser, _keyed
 
         deadline = None if seconds is None else _time.perf_counter() + seconds
         store = self.store
@@ -562,6 +563,9 @@ class PartitionWorker:
         by_keys = self._by_keys
         succ_keys, succ = net.successor_keys, net.successors
         cond = net.condense if self.condense else None
+        if self._cz is None and self.condense:
+            self._cz = _Condenser.make(net)
+        cz = self._cz
         writes = self._writes
         owner = self.owner_of_key
         P = self.partitions
@@ -577,7 +581,7 @@ class PartitionWorker:
             if by_keys:
                 out = succ_keys(st[0], pk, store)  # type: ignore[index]
             else:
-                out = _keyed(succ(st), st[0], pk, writes, store, cond)  # type: ignore[arg-type, index]
+                out = _keyed(succ(st), st[0], pk, writes, store, cond, cz)  # type: ignore[arg-type, index]
             if not out:
                 p_dead.append(k)
             arcs += len(out)

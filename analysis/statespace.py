@@ -366,6 +366,7 @@ def state_space(
     # untimed nets: the generated code interns the changed places itself and
     # yields state keys (no multiset or state object for a known successor)
     fast = branching is None and explores_by_keys(net)
+    cz = _Condenser.make(net) if condense else None
     succ_keys = net.successor_keys
     limit_nodes = max_nodes if max_nodes is not None else -1
     limit_arcs = max_arcs if max_arcs is not None else -1
@@ -395,7 +396,7 @@ def state_space(
                         cut_by_branching = True
                         cut_nodes.add(k)
                     out = kept
-                out = _keyed(out, pm, pk, writes, store, cond if condense else None)
+                out = _keyed(out, pm, pk, writes, store, cond if condense else None, cz)
             found = False
             for be, key in out:
                 n = index.get(key)
@@ -479,12 +480,59 @@ def explores_by_keys(net: Any) -> bool:
             and type(net).successors is cpn.Net.successors and "successors" not in vars(net))
 
 
+class _Condenser:
+    """Time condensation of successors in store terms: what ``net.condense``
+    does (time 0, timestamps of timed places shifted by the successor's time,
+    floored at 0), with the shift of a place the occurrence did not touch
+    memoised per (place, canonical multiset id, time) -- few distinct
+    triples, most of the shifts."""
+
+    __slots__ = ("timed", "memo")
+
+    _LIMIT = 1 << 18
+
+    def __init__(self, net: cpn.Net) -> None:
+        self.timed = tuple(p.colour_set.timed for p in net.places)
+        self.memo: dict[tuple, int] = {}
+
+    @staticmethod
+    def make(net: Any) -> "_Condenser | None":
+        """A condenser for *net*, or ``None`` when its ``condense`` is overridden (then it is called)."""
+        if isinstance(net, cpn.Net) and type(net).condense is cpn.Net.condense and "condense" not in vars(net):
+            return _Condenser(net)
+        return None
+
+
 def _keyed(out: list, pm: tuple, pk: tuple, writes: list, store: StateStore,
-           cond: Callable[[State], State] | None) -> list:
+           cond: Callable[[State], State] | None, cz: _Condenser | None = None) -> list:
     """``(binding element, state)`` pairs as ``(binding element, key)`` pairs,
-    the changed multisets interned in *store*."""
+    the changed multisets interned in *store*; condensed by *cz* (or by
+    calling *cond*) if given."""
     place_id = store.place_id
     res = []
+    if cz is not None:
+        timed, memo = cz.timed, cz.memo
+        for be, s in out:
+            mk, t = s
+            key = list(pk)
+            for i in writes[be.transition.index]:
+                x = mk[i]
+                if timed[i]:
+                    if x is pm[i]:  # untouched: the parent's canonical multiset
+                        mkey = (i, pk[i], t)
+                        j = memo.get(mkey)
+                        if j is None:
+                            if len(memo) >= cz._LIMIT:
+                                memo.clear()
+                            j = memo[mkey] = place_id(i, x.shifted(-t, 0))
+                        key[i] = j
+                    else:
+                        key[i] = place_id(i, x.shifted(-t, 0))
+                elif x is not pm[i]:
+                    key[i] = place_id(i, x)
+            key[-1] = 0
+            res.append((be, tuple(key)))
+        return res
     for be, s in out:
         if cond is not None:
             s = cond(s)

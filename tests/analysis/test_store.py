@@ -127,3 +127,43 @@ def test_place_ids_separate_equal_hashes():
     assert store.intern_contents(0, {2: 1}, 42, store._tables[0].get(42)) == 1
     assert store.intern_contents(0, {4: 1}, 42, store._tables[0].get(42)) == 2
     assert store._objs[0][2].counts() == {4: 1} and store._objs[0][2]._h == 42
+
+
+def _condensed_reference(net, expand: int):
+    """BFS over net.successors and net.condense, expanding the first *expand* nodes."""
+    s0 = net.condense(net.initial_state)
+    index, order, arcs = {s0: 1}, [s0], []
+    for k in range(1, expand + 1):
+        if k > len(order):
+            break
+        for be, s in net.successors(order[k - 1]):
+            s = net.condense(s)
+            if s not in index:
+                index[s] = len(order) + 1
+                order.append(s)
+            arcs.append((k, index[s], be))
+    return order, arcs
+
+
+@pytest.mark.parametrize("make, limit", [
+    (lambda: __import__("models.controller", fromlist=["net"]).net(timed=True), None),
+    (lambda: __import__("models.classic.timed_protocol", fromlist=["net"]).net(), 1500),
+])
+def test_condensation_in_store_terms_equals_net_condense(make, limit):
+    # the explorer condenses successors itself, memoising the shifts of
+    # untouched places; it must agree with net.condense exactly
+    net = make()
+    ss = state_space(net, condense=True, max_nodes=limit)
+    order, arcs = _condensed_reference(net, ss.num_expanded)
+    assert [ss.state(n) for n in ss.nodes()] == order[:ss.num_nodes]
+    assert [ss.arc(a) for a in ss.arcs()] == [a for a in arcs if a[0] <= ss.num_expanded]
+    if limit is None:
+        assert ss.status == "Full" and ss.num_nodes == len(order)
+
+    class OwnCondense(type(net)):  # an overridden condense is called, not inlined
+        def condense(self, state):
+            return cpn.Net.condense(self, state)
+
+    net.__class__ = OwnCondense
+    again = state_space(net, condense=True, max_nodes=limit)
+    assert _graph(again) == _graph(ss)
