@@ -10,7 +10,8 @@ in this process (``backend="inline"``), in spawned processes
 :mod:`analysis.distributed`).
 
 The exploration is level-synchronous breadth-first search: in each round
-every partition expands its frontier with ``net.successors`` and routes the
+every partition expands its frontier (``net.successor_keys`` on its own
+``StateStore``, or ``net.successors`` for timed nets) and routes the
 successor states to their owners in one batch per owner; the owners
 deduplicate and keep the new states as the next frontier.  Nodes and arcs are
 counted as by :func:`analysis.state_space` (arcs are binding elements), so
@@ -444,30 +445,60 @@ def decode_batch(data: bytes, intern: dict[MultiSet, MultiSet] | None = None,
 def value_retyper(cs: Any, limit: int = 1 << 16) -> Callable[[Any], Any] | None:
     """A function from plain values to *cs*'s own value objects, or ``None`` (identity).
 
-    Index values pickle as plain ints (the value classes are made at run
-    time); this maps them back, and tuples of them for products.  Values it
-    does not know are returned unchanged (they are equal either way).
+    Index values pickle as plain ints and records as plain tuples (their
+    classes are made at run time); this maps them back -- through aliases and
+    subsets, inside products, records, lists and union variants -- so an
+    inscription that reads a field (``r.x``) or prints a value (``ph(3)``)
+    behaves the same in every partition.  Values it does not know are
+    returned unchanged.
+
+    >>> import cpn
+    >>> PH = cpn.colours.index("PH", 1, 3, label="ph")
+    >>> R = cpn.colours.record("R", p=cpn.colours.alias("P2", PH), n=cpn.colours.integer("N", 0, 9))
+    >>> f = value_retyper(cpn.colours.list_of("L", R, 0, 2))
+    >>> f(((2, 5),)), f(((2, 5),))[0].p
+    (({p=ph(2),n=5},), ph(2))
     """
     kind = getattr(cs, "kind", None)
-    if kind == "alias":
-        return None
+    if kind in ("alias", "subset"):
+        return value_retyper(cs.base, limit)
     if kind == "index":
         if cs.hi - cs.lo >= limit:
             return None
         table = {v: v for v in cs.all()}
         return lambda v, get=table.get: get(v, v)
-    if kind == "product":
-        fs = [value_retyper(c, limit) for c in cs.components]
-        if all(f is None for f in fs):
+    if kind in ("product", "record"):
+        comps = list(cs.components) if kind == "product" else list(cs.fields.values())
+        fs = [value_retyper(c, limit) for c in comps]
+        make = tuple if kind == "product" else cs._type
+        if kind == "product" and all(f is None for f in fs):
             return None
         ids = [f if f is not None else (lambda x: x) for f in fs]
 
-        def product(v: Any, fs: list = ids) -> Any:
-            if type(v) is not tuple or len(v) != len(fs):
+        def rebuild(v: Any, fs: list = ids, make: Any = make) -> Any:
+            if not isinstance(v, tuple) or len(v) != len(fs):
                 return v
-            return tuple([f(x) for f, x in zip(fs, v)])
+            return make([f(x) for f, x in zip(fs, v)])
 
-        return product
+        return rebuild
+    if kind == "list":
+        f = value_retyper(cs.element, limit)
+        if f is None:
+            return None
+        return lambda v, f=f: tuple([f(x) for x in v]) if isinstance(v, tuple) else v
+    if kind == "union":
+        from cpn.colours import Variant
+
+        fs = {tag: value_retyper(c, limit) for tag, c in cs.variants.items() if c is not None}
+        fs = {tag: f for tag, f in fs.items() if f is not None}
+        if not fs:
+            return None
+
+        def variant(v: Any, fs: dict = fs) -> Any:
+            f = fs.get(v[0]) if isinstance(v, tuple) and len(v) == 2 else None
+            return v if f is None else Variant(v[0], f(v[1]))
+
+        return variant
     return None
 
 
@@ -494,7 +525,6 @@ class PartitionWorker:
         self.partitions = partitions
         self.keep = keep
         self.condense = bool(condense and self.net.is_timed)
-        self._part = Partitioner()
         # The partition's states live in a StateStore (node n = local id n - 1);
         # successors, out-boxes and pending states are store keys, so
         # deduplication hashes and compares tuples of ints.
@@ -1003,7 +1033,7 @@ class PartitionedResult:
             for ti, values, dst in by_src.get(n, ()):
                 d = find(dst)
                 if d is None:  # pragma: no cover - committed arcs point to committed states
-                    raise CPNError(f"partition {pi}: an arc of node {n} leads to a state no partition stored")
+                    raise CPNError(f"an arc of node {n} leads to a state no partition stored")
                 a = arcs.add(n, d, BindingElement(transitions[ti], tuple(values)))
                 if d != 1 and parent_arc[d] == 0:
                     parent_arc[d] = a

@@ -325,3 +325,21 @@ def test_worker_keys_route_and_encode_like_states():
             assert w.owner_of_key(key) == partition_of(s, 3) == home
         assert encode_keys(store, keys) == encode_batch(w.states)
         assert decode_batch(encode_keys(store, keys)) == w.states
+
+
+@pytest.mark.parametrize("attr, params", [("index_text", {"kind": "alias"}), ("index_text", {"kind": "list"}),
+                                          ("records", {})])
+def test_processes_give_tokens_back_their_types(processes, attr, params):
+    # index values pickle as ints and records as tuples; an inscription that
+    # prints a value or reads a field must see the same thing in every partition
+    from pathlib import Path
+
+    from analysis.store import canonical_text
+
+    spec = ModelSpec(f"{Path(__file__).parent / 'data' / 'typed_tokens.py'}:{attr}", params)
+    ref = state_space(spec.build())
+    want = {canonical_text(ref.state(n)) for n in ref.nodes()}
+    for partitions in (2, 3):
+        r = partitioned_state_space(spec, partitions=partitions, backend=processes)
+        assert (r.nodes, r.arcs) == (ref.num_nodes, ref.num_arcs)
+        assert {canonical_text(s) for s in r.states} == want
