@@ -42,6 +42,7 @@ from .queries import (
     upper_integer_bound,
     upper_multiset_bound,
 )
+from . import queries
 from .render_json import render_json, report_dict
 from .render_text import render_text
 from .report import (
@@ -84,20 +85,7 @@ __all__ = [
     "render_json",
     "report_dict",
     # queries
-    "reachable",
-    "search_nodes",
-    "search_arcs",
-    "upper_integer_bound",
-    "lower_integer_bound",
-    "upper_multiset_bound",
-    "lower_multiset_bound",
-    "home_markings",
-    "is_home_marking",
-    "dead_markings",
-    "shortest_path",
-    "nodes_in_path",
-    "replay",
-    "NoPathError",
+    *queries.__all__,
     # CTL
     "check",
     "parse",

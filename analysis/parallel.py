@@ -517,7 +517,7 @@ class PartitionWorker:
 
     def __init__(self, spec: ModelSpec, index: int, partitions: int, keep: str = "states",
                  condense: bool = False) -> None:
-        from .statespace import explores_by_keys
+        from .statespace import explores_by_keys, written_places
         from .store import StateStore
 
         self.net = spec.build()
@@ -532,8 +532,7 @@ class PartitionWorker:
         self.store._grow(len(self.net.places))
         self._by_keys = explores_by_keys(self.net)
         self._cz: Any = None  # the time condenser, made at the first expansion
-        every = tuple(range(len(self.net.places)))
-        self._writes = [every if self.condense else tuple(sorted(t.writes)) for t in self.net.transitions]
+        self._writes = written_places(self.net, self.condense)
         self._digests: list[list[bytes]] = [[] for _ in self.net.places]  # place digest by place id
         self.level_start = [0]        # level L's local ids: level_start[L] .. level_start[L+1]-1
         self.expanded = 0             # local ids < expanded are expanded (committed)

@@ -359,10 +359,7 @@ def state_space(
     src_app, dst_app, bid_app = arcs.src.append, arcs.dst.append, arcs.bid.append
     par_app = parent_arc.append
     succ = net.successors
-    # places whose multiset an occurrence may replace: the transition's writes,
-    # or every place when condensation rebuilds the timed ones
-    every = tuple(range(len(net.places)))
-    writes = [every if condense else tuple(sorted(t.writes)) for t in net.transitions]
+    writes = written_places(net, condense)
     # untimed nets: the generated code interns the changed places itself and
     # yields state keys (no multiset or state object for a known successor)
     fast = branching is None and explores_by_keys(net)
@@ -467,6 +464,13 @@ def _rollback(store: StateStore, arcs: ArcStore, parent_arc: array, out_start: a
     arcs.truncate(out_start[-1])
     store.truncate(nodes)
     del parent_arc[nodes + 1:]
+
+
+def written_places(net: cpn.Net, condense: bool) -> list[tuple[int, ...]]:
+    """Per transition instance, the places whose multiset an occurrence may
+    replace: its writes, or every place when condensation rebuilds the timed ones."""
+    every = tuple(range(len(net.places)))
+    return [every if condense else tuple(sorted(t.writes)) for t in net.transitions]
 
 
 def explores_by_keys(net: Any) -> bool:

@@ -38,20 +38,10 @@ def ring(n: int = 3) -> cpn.Net:
 
 
 def philosophers(n: int = 3) -> cpn.Net:
-    PH = colours.index("PH", 1, n)
-    p = var("p", PH)
-    top = cpn.Module("Philosophers")
-    think = top.place("Think", PH, init=PH.all())
-    fork = top.place("Fork", PH, init=PH.all())
-    left = top.place("HasLeft", PH)
-    eat = top.place("Eat", PH)
-    tl = top.transition("TakeLeft")
-    top.arc(think, tl, p); top.arc(fork, tl, p); top.arc(tl, left, p)
-    tr = top.transition("TakeRight")
-    top.arc(left, tr, p); top.arc(fork, tr, lambda p: PH.succ(p)); top.arc(tr, eat, p)
-    rl = top.transition("Release")
-    top.arc(eat, rl, p); top.arc(rl, think, p); top.arc(rl, fork, lambda p: cpn.ms(p, PH.succ(p)))
-    return cpn.Net(top)
+    """The shared coloured dining philosophers (``models.classic.philosophers.coloured``)."""
+    from models.classic.philosophers import coloured
+
+    return coloured(n)
 
 
 @pytest.fixture

@@ -12,6 +12,7 @@ from hypothesis.stateful import RuleBasedStateMachine, initialize, invariant, ru
 import cpn
 from cpn.monitors import Breakpoint, UserDefined
 from cpn.simulator import SimulationError, Simulator
+from models.classic.philosophers import coloured
 
 
 def test_same_seed_same_run(nets):
@@ -162,7 +163,7 @@ class SimulatorIsStateSpace(RuleBasedStateMachine):
     def setup(self, seed: int, n: int, policy: str) -> None:
         from models.classic.simple_protocol import net as simple  # an untimed net with free variables
 
-        self.net = simple() if n == 4 else _phil(n)
+        self.net = simple() if n == 4 else coloured(n)
         self.sim = Simulator(self.net, seed=seed, policy=policy, log=True)
 
     @rule()
@@ -190,21 +191,6 @@ class SimulatorIsStateSpace(RuleBasedStateMachine):
             assert len(self.sim.log) == self.sim.steps
 
 
-def _phil(n: int) -> cpn.Net:
-    PH = cpn.colours.index("PH", 1, n)
-    p = cpn.var("p", PH)
-    top = cpn.Module("Philosophers")
-    think = top.place("Think", PH, init=PH.all())
-    fork = top.place("Fork", PH, init=PH.all())
-    left = top.place("HasLeft", PH)
-    eat = top.place("Eat", PH)
-    tl = top.transition("TakeLeft")
-    top.arc(think, tl, p); top.arc(fork, tl, p); top.arc(tl, left, p)
-    tr = top.transition("TakeRight")
-    top.arc(left, tr, p); top.arc(fork, tr, lambda p: PH.succ(p)); top.arc(tr, eat, p)
-    rl = top.transition("Release")
-    top.arc(eat, rl, p); top.arc(rl, think, p); top.arc(rl, fork, lambda p: cpn.ms(p, PH.succ(p)))
-    return cpn.Net(top)
 
 
 TestSimulatorIsStateSpace = SimulatorIsStateSpace.TestCase
