@@ -53,6 +53,11 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--backend", choices=("auto", "python", "compiled"), default="auto",
                    help="state-space backend: compiled (finite colour sets, machine code), python (any net), "
                         "auto (compiled when it applies; the report says which ran)")
+    p.add_argument("--reduce", metavar="METHODS", default=None,
+                   help="reduce the state space: stubborn (dead markings; with --prop or model properties, their "
+                        "verdicts: LTL without next), symmetry, sweep (the sweep-line by model time: dead markings "
+                        "and bounds), or a '+' combination; sections and formulas a reduction does not preserve "
+                        "are refused (analysis.reduce)")
     p.add_argument("--prop", action="append", default=[], metavar="FORMULA",
                    help="CTL formula to check (repeatable); exit code 1 if one fails, "
                         "3 if all hold but the state space is Partial")
@@ -87,25 +92,45 @@ def run(args: argparse.Namespace) -> int:
     from .statespace import state_space
 
     net = load_model(args.model, parse_params(args.param))
-    if getattr(net, "is_timed", False) and not args.condense:
+    claimed = {} if args.no_model_properties else dict(getattr(net, "properties", {}) or {})
+    reduce = None
+    if args.reduce:
+        from .reduce.explore import for_cli
+
+        reduce = for_cli(args.reduce, list(claimed.values()) + list(args.prop or ()))
+    if getattr(net, "is_timed", False) and not args.condense and not (args.reduce and "sweep" in args.reduce):
         print(timed_note(net), file=sys.stderr)
     ss = state_space(net, max_nodes=args.max_nodes, max_arcs=args.max_arcs, max_seconds=args.max_seconds,
-                     condense=args.condense, progress=False if args.no_progress else None, backend=args.backend)
+                     condense=args.condense, progress=False if args.no_progress else None, backend=args.backend,
+                     reduce=reduce)
+    if reduce is not None and (args.show or args.path) and not hasattr(ss, "path_to"):
+        raise ReportError("--show / --path need paths, and the sweep-line keeps none (its report lists the dead "
+                          "markings)")
     for n in args.path:
         if not 1 <= n <= ss.num_nodes:
             raise ReportError(f"--path {n}: no node {n} in the state space of {net.name}; its nodes are "
                               f"1..{ss.num_nodes}")
     results = []
-    claimed = {} if args.no_model_properties else dict(getattr(net, "properties", {}) or {})
     if args.prop or claimed:
         ctl = _lazy("analysis.ctl", "--prop")
         for name, text in claimed.items():
+            if reduce is not None:  # a declared property the reduction does not keep is noted, not checked
+                from .reduce import ReductionRefused
+
+                try:
+                    results.append(ctl.check(ss, text, name=name))
+                except ReductionRefused as e:
+                    print(f"cpn report: property {name} not checked: {e}", file=sys.stderr)
+                continue
             results.append(ctl.check(ss, text, name=name))
         for text in args.prop or ():
             results.append(ctl.check(ss, text))
     report = standard_report(ss, results)
 
-    if args.format == "text":
+    if reduce is not None:  # the reduced report: preserved sections only (analysis.reduce.report)
+        doc = report.text(source=args.model) if args.format == "text" else report.json() \
+            if args.format == "json" else report.html(ss)
+    elif args.format == "text":
         from .render_text import render_text
 
         doc = render_text(report, source=args.model)
@@ -123,7 +148,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"{net.name}: {st.nodes} nodes, {st.arcs} arcs, {st.status}"
               + (f" ({st.stop_reason})" if st.stop_reason else "")
               + f"; SCC {st.scc_nodes} nodes, {st.scc_arcs} arcs; "
-              f"{len(report.liveness.dead_markings)} dead markings; report written to {args.out}")
+              f"{len(getattr(report, 'dead_markings', None) or getattr(report.liveness, 'dead_markings', ()))} "
+              f"dead markings; report written to {args.out}")
     else:
         sys.stdout.write(doc)
 

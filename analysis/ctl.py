@@ -425,6 +425,10 @@ class ModelChecker:
     # public -----------------------------------------------------------------
     def check(self, formula: Any, node: int = 1, name: str | None = None) -> CTLResult:
         f = as_formula(formula)
+        if getattr(self.ss, "reduction", None) is not None:  # refuse what the reduction does not preserve
+            from .reduce.base import require_formula
+
+            require_formula(self.ss, f, self.predicates, node)
         self._context = f
         g = self.g
         if not (isinstance(node, int) and 1 <= node <= g.n):
@@ -1050,6 +1054,10 @@ def check(ss: Any, formula: Any, predicates: Mapping[str, Any] | None = None, no
     """
     if isinstance(formula, str):
         formula = parse(formula)
+    if getattr(ss, "reduction", None) is not None:  # refuse what the reduction does not preserve
+        from .reduce.base import require_formula
+
+        require_formula(ss, as_formula(formula), predicates, node)
     return ModelChecker(ss, predicates, domains).check(formula, node, name=name)
 
 
@@ -1058,6 +1066,8 @@ def satisfying(ss: Any, formula: Any, predicates: Mapping[str, Any] | None = Non
     """The nodes in which *formula* holds (ASK-CTL's ``eval_node`` over every node)."""
     if isinstance(formula, str):
         formula = parse(formula)
+    if getattr(ss, "reduction", None) is not None:
+        raise ss.reduction.refuse("the set of nodes satisfying a formula (satisfying())")
     sat = ModelChecker(ss, predicates, domains).sat(as_formula(formula))
     return [int(i) for i in np.flatnonzero(sat)]
 

@@ -198,6 +198,8 @@ def statistics(ss: StateSpace) -> Statistics:
 
 
 def boundedness(ss: StateSpace) -> Boundedness:
+    if getattr(ss, "reduction", None) is not None:  # refused, or answered by the reduction
+        return _reduced(ss, "boundedness")
     net = ss.net
     integer: dict[str, tuple[int, int]] = {}
     upper: dict[str, MultiSet] = {}
@@ -295,6 +297,14 @@ def _checked(properties: Any, ss: StateSpace) -> tuple[Any, ...]:
     return tuple(out)
 
 
+def _reduced(ss: Any, name: str) -> Any:
+    """Section *name* of a reduced state space (:func:`analysis.reduce.report.section`): refused
+    (:class:`analysis.reduce.ReductionRefused`) unless the reduction preserves it."""
+    from .reduce.report import section
+
+    return section(ss, name)
+
+
 def _text(m: MultiSet, cs: Any) -> str:
     if not m:
         return "empty"
@@ -302,11 +312,15 @@ def _text(m: MultiSet, cs: Any) -> str:
 
 
 def home_properties(ss: StateSpace) -> HomeProperties:
+    if getattr(ss, "reduction", None) is not None:
+        return _reduced(ss, "home")
     members = tuple(home_markings(ss))
     return HomeProperties(members, bool(members) and len(members) == ss.num_nodes)
 
 
 def liveness(ss: StateSpace) -> LivenessProperties:
+    if getattr(ss, "reduction", None) is not None:
+        return _reduced(ss, "liveness")
     net = ss.net
     g = scc_graph(ss)
     tr = ss.arc_transitions()
@@ -341,6 +355,8 @@ def marking_text(ss: StateSpace, n: int) -> tuple[tuple[str, str], ...]:
 def fairness(ss: StateSpace) -> FairnessProperties:
     """CPN Tools' fairness of every transition instance (in machine code when
     numba is available: :func:`analysis.compiled.graph.fairness`)."""
+    if getattr(ss, "reduction", None) is not None:
+        return _reduced(ss, "fairness")
     try:
         from .compiled.graph import fairness as kernel
     except Exception:  # noqa: BLE001 -- numba missing or broken: the numpy version
@@ -409,6 +425,10 @@ def standard_report(ss: StateSpace, properties: Any = ()) -> StandardReport:
     results (:func:`analysis.ctl.check`), formulas or formula texts (checked
     here), or a mapping ``{name: result, formula or text}`` that names them.
     """
+    if getattr(ss, "reduction", None) is not None:  # the reduced report: preserved sections only
+        from .reduce.report import reduced_report
+
+        return reduced_report(ss, properties)  # type: ignore[return-value]
     properties = _checked(properties, ss)
     return StandardReport(
         ss.net.name,

@@ -82,9 +82,12 @@ class StateSpace:
         ``"python"`` or ``"compiled"``: which backend explored it.
     backend_note : str or None
         With ``backend="auto"``, why the compiled backend was not used.
+    reduction : analysis.reduce.Reduction or None
+        With ``reduce=``: the reduction and what it preserves.
     """
 
     backend = "python"
+    reduction: Any = None
     backend_note: str | None = None
     backend_info: dict[str, Any] = {}
 
@@ -315,6 +318,7 @@ def state_space(
     condense: bool = False,
     progress: bool | None = None,
     backend: str = "auto",
+    reduce: Any = None,
 ) -> StateSpace:
     """Explore the state space of *net* breadth-first.
 
@@ -354,6 +358,12 @@ def state_space(
     check_limits(max_nodes, max_arcs, max_seconds, branching)
     if backend not in BACKENDS:
         raise cpn.errors.CPNError(f"backend must be one of {', '.join(map(repr, BACKENDS))}, got {backend!r}")
+    if reduce is not None:
+        from .reduce import reduced_state_space
+
+        return reduced_state_space(net, reduce, max_nodes=max_nodes, max_arcs=max_arcs, max_seconds=max_seconds,
+                                   stop=stop, branching=branching, condense=condense, progress=progress,
+                                   backend=backend)
     note = None
     if backend != "python":
         from . import compiled

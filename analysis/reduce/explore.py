@@ -1,0 +1,247 @@
+"""The ``reduce=`` option of :func:`analysis.state_space`: specs and the reduced run.
+
+A reduction is named by a string (``"stubborn"``, ``"symmetry"``,
+``"sweep"``, joined by ``+`` for combinations) or given as a spec with
+options (:class:`Stubborn`, :class:`Symmetry`, :class:`Sweep`), or a tuple
+of those.  Stubborn sets and symmetry wrap the net's transition system
+(stubborn sets inside: a representative's stubborn successors are made
+canonical); the sweep-line is an explorer of its own, over the wrapped
+system, and gives a :class:`~analysis.reduce.sweep.SweepLineResult`.
+"""
+
+from __future__ import annotations
+
+import time as _time
+from array import array
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import cpn
+
+from .base import Reduction, ReductionError
+
+__all__ = ["Stubborn", "Symmetry", "Sweep", "specs", "reduced_state_space", "for_cli"]
+
+
+@dataclass(frozen=True)
+class Stubborn:
+    """Stubborn sets.
+
+    Parameters
+    ----------
+    properties : sequence of formulas (texts or :class:`analysis.ctl.Formula`)
+        Keep the verdicts of these (LTL without next, see
+        :mod:`analysis.reduce.formulas`): the places they read become visible
+        and the cycle proviso applies.  Empty (default): keep the dead markings.
+    visible : sequence of place names
+        More places to keep visible.
+    level : ``"auto"``, ``"bindings"`` or ``"transitions"``
+        Dependencies between binding elements of the unfolding, or between
+        transition instances (see :mod:`analysis.reduce.stubborn`).
+    """
+
+    properties: Sequence[Any] = ()
+    visible: Sequence[str] = ()
+    level: str = "auto"
+    name = "stubborn"
+
+
+@dataclass(frozen=True)
+class Symmetry:
+    """Symmetry reduction by the colour sets declared symmetric
+    (``colours.index(..., symmetric=True)``, the MCC's cyclic-enumeration and
+    finite-enumeration sorts of symmetric nets), see :mod:`analysis.reduce.symmetry`.
+
+    Parameters
+    ----------
+    colour_sets : sequence of str, optional
+        Only these of the symmetric colour sets (by name); default all.
+    """
+
+    colour_sets: Sequence[str] | None = None
+    name = "symmetry"
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """The sweep-line.
+
+    Parameters
+    ----------
+    measure : callable, optional
+        ``measure(state) -> value`` (comparable): the progress measure.
+        Default: the model time of timed nets.  A measure that decreases along
+        an arc (a regress arc) is allowed: the target is kept and swept again.
+    """
+
+    measure: Callable[[Any], Any] | None = None
+    name = "sweep"
+
+
+_NAMES = {"stubborn": Stubborn, "symmetry": Symmetry, "sweep": Sweep}
+
+
+def specs(reduce: Any) -> tuple[Any, ...]:
+    """The reduction specs of a ``reduce=`` value, in a fixed order (stubborn, symmetry, sweep)."""
+    items: list[Any] = []
+    raw = [reduce] if isinstance(reduce, (str, Stubborn, Symmetry, Sweep)) else reduce
+    try:
+        raw = list(raw)
+    except TypeError:
+        raise ReductionError(f"reduce must be 'stubborn', 'symmetry', 'sweep', a '+' combination, a spec "
+                             f"(Stubborn(...), Symmetry(...), Sweep(...)) or a tuple of them; got {reduce!r}") from None
+    for x in raw:
+        if isinstance(x, str):
+            for part in x.split("+"):
+                part = part.strip().lower()
+                if part not in _NAMES:
+                    raise ReductionError(f"unknown reduction {part!r} in reduce={reduce!r}; the reductions are "
+                                         f"'stubborn', 'symmetry' and 'sweep' (combined with '+')")
+                items.append(_NAMES[part]())
+        elif isinstance(x, (Stubborn, Symmetry, Sweep)):
+            items.append(x)
+        else:
+            raise ReductionError(f"reduce={reduce!r}: {x!r} is not a reduction name or spec")
+    seen: dict[str, Any] = {}
+    for x in items:
+        if x.name in seen and seen[x.name] != x:
+            raise ReductionError(f"reduce={reduce!r} names {x.name} twice with different options")
+        seen[x.name] = x
+    if not seen:
+        raise ReductionError(f"reduce={reduce!r} names no reduction")
+    return tuple(seen[n] for n in ("stubborn", "symmetry", "sweep") if n in seen)
+
+
+def for_cli(text: str, formulas: Sequence[str]) -> tuple[Any, ...]:
+    """The specs of ``cpn report --reduce TEXT``: stubborn sets keep the verdicts of *formulas*
+    (the properties to be checked) when there are any."""
+    out = []
+    for s in specs(text):
+        if isinstance(s, Stubborn) and formulas and not any(isinstance(x, Sweep) for x in specs(text)):
+            s = Stubborn(properties=tuple(formulas))
+        out.append(s)
+    return tuple(out)
+
+
+def _visible(net: Any, spec: Stubborn) -> frozenset[int] | None:
+    """The places the properties read (all of them if one is a Python predicate); ``None`` for deadlocks only."""
+    if not spec.properties and not spec.visible:
+        return None
+    from ..ctl_syntax import as_formula, parse
+    from .formulas import _Context, _places
+    from ..ctl_syntax import Initial, Named, Predicate
+
+    out: set[int] = {net.place_index(v) for v in spec.visible}
+    ctx = _Context(Reduction(("stubborn",), (), ""), {}, net)
+    for f in spec.properties:
+        f = parse(f) if isinstance(f, str) else as_formula(f)
+        for a in ctx.iter_atoms(f):
+            if isinstance(a, (Predicate, Named, Initial)):
+                return frozenset(range(len(net.places)))
+            for name in _places(a):
+                out.add(net.place_index(name))
+    return frozenset(out)
+
+
+def reduced_state_space(net: Any, reduce: Any, *, max_nodes: int | None = None, max_arcs: int | None = None,
+                        max_seconds: float | None = None, stop: Callable | None = None,
+                        branching: Any = None, condense: bool = False, progress: bool | None = None,
+                        backend: str = "auto") -> Any:
+    """Explore *net* with the reductions of *reduce* (see :func:`analysis.state_space`)."""
+    chosen = specs(reduce)
+    names = tuple(s.name for s in chosen)
+    if backend == "compiled":
+        raise ReductionError(f"backend='compiled' does not run reductions (reduce={reduce!r}); use "
+                             f"backend='python' or 'auto'")
+    note = f"reduce={'+'.join(names)!r} runs on the Python backend (the compiled backend explores full graphs)"
+    system: Any = net
+    info: dict[str, Any] = {}
+    stub = sym = None
+    visible = None
+    proviso = False
+    for s in chosen:
+        if isinstance(s, Stubborn):
+            from .stubborn import StubbornSystem
+
+            visible = _visible(net, s)
+            proviso = visible is not None
+            if proviso and any(isinstance(x, Sweep) for x in chosen):
+                raise ReductionError("the sweep-line forgets the nodes that the cycle proviso of "
+                                     "Stubborn(properties=...) compares with; combine the sweep-line with plain "
+                                     "'stubborn' (dead markings) only")
+            stub = system = StubbornSystem(system, visible=visible, proviso=proviso, level=s.level)
+        elif isinstance(s, Symmetry):
+            from .symmetry import SymmetrySystem
+
+            sym = system = SymmetrySystem(system, s.colour_sets)
+    sweep = next((s for s in chosen if isinstance(s, Sweep)), None)
+    if sweep is not None:
+        from .sweep import sweep_line
+
+        if stop is not None or branching is not None:
+            raise ReductionError("the sweep-line takes no stop predicate or branching option")
+        res = sweep_line(system, net, measure=sweep.measure, condense=condense, max_nodes=max_nodes,
+                         max_seconds=max_seconds, progress=progress)
+        res.reduction = _reduction(net, names, stub, sym, visible, proviso, res.info)
+        res.backend_note = note
+        return res
+    from ..explore import BreadthFirst
+    from ..statespace import StateSpace
+
+    t0 = _time.perf_counter()
+    bfs = BreadthFirst(system, condense=condense, branching=branching)
+    stop_reason = bfs.run(max_nodes=max_nodes, max_arcs=max_arcs, max_seconds=max_seconds, stop=stop,
+                          progress=progress)
+    status = "Full" if stop_reason is None else "Partial"
+    out_start = bfs.out_start if len(bfs.store) else array("i", [0])
+    parent_arc = bfs.parent_arc if len(bfs.store) else array("i", [0])
+    ss = StateSpace(net, bfs.store, bfs.arcs, out_start, parent_arc, status, stop_reason,
+                    _time.perf_counter() - t0, bfs.condense, frozenset(bfs.cut_nodes))
+    ss.backend_note = note
+    if sym is not None:
+        info.update(sym.figures(ss))
+    ss.reduction = _reduction(net, names, stub, sym, visible, proviso, info)
+    return ss
+
+
+def _reduction(net: Any, names: tuple, stub: Any, sym: Any, visible: Any, proviso: bool,
+               info: dict) -> Reduction:
+    info = dict(info)
+    if stub is not None:
+        info.update({"stubborn level": stub.level, "nodes reduced": stub.reduced,
+                     "nodes fully expanded": stub.full + stub.proviso_expanded,
+                     "fully expanded by the proviso": stub.proviso_expanded})
+        if stub.level_note:
+            info["stubborn level note"] = stub.level_note
+        if visible is not None:
+            info["visible places"] = tuple(net.places[i].name for i in sorted(visible))
+    if sym is not None:
+        info.update(sym.describe())
+    if "sweep" in names:
+        preserves = ["dead markings", "boundedness"]
+        if stub is not None:
+            preserves = ["dead markings"]
+        formulas = "none (the sweep-line keeps no graph)"
+    elif stub is not None:
+        preserves = ["dead markings"]
+        if visible is not None and len(visible) == len(net.places) and sym is None:
+            preserves.append("boundedness")
+        if proviso:
+            formulas = ("LTL without next over the visible places "
+                        f"({', '.join(info['visible places']) or 'none'}): AG, EF, AF, EG, A[U], E[U] over "
+                        "formulas without temporal operators, and boolean combinations; and the deadlock "
+                        "formulas (EF phi, phi implying dead; AG psi, not psi implying dead)")
+        else:
+            formulas = ("deadlock formulas only: EF phi where phi implies dead, AG psi where not psi "
+                        "implies dead (e.g. AG not dead), and boolean combinations")
+        if sym is not None:
+            formulas += "; over atoms the symmetry keeps"
+    else:
+        preserves = ["boundedness", "dead markings", "dead transitions", "live transitions"]
+        formulas = ("CTL (next and nesting included) over atoms that the permutations keep: dead, marked, "
+                    "tokens, enabled, and count of places whose colours are not permuted")
+    return Reduction(names, tuple(preserves), formulas, visible, proviso, sym is not None, info)
+
+
+_UNUSED = (cpn, field)

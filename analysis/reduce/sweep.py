@@ -1,0 +1,347 @@
+"""The sweep-line method: explore in order of progress, forget what is behind.
+
+:func:`sweep_line` explores a transition system (a net, or a reduced system
+of :mod:`analysis.reduce`) in order of a **progress measure**, a function
+of states that arcs seldom decrease: by default the model time of a timed
+net, which no occurrence decreases (Christensen, Kristensen and Mailund,
+*A Sweep-Line Method for State Space Exploration*, TACAS 2001).  The states
+whose progress value is smaller than every unexpanded state's can never be
+reached again by an arc that keeps or increases progress, so they are
+deleted: the states stored at any moment are the layer being expanded and
+the layers ahead of it.
+
+An arc that *decreases* the measure (a regress arc; never for model time)
+makes its target **persistent**: it is kept for good and starts a further
+sweep once the current one ends (the generalised sweep-line, Kristensen and
+Mailund 2002).  Then a state may be expanded in more than one sweep, and
+the node and arc counts are those of the expansions (an upper bound on the
+state space's), which the result says.
+
+What it keeps: the dead markings (every one is found, each reported once)
+and the boundedness section (integer and multiset bounds, updated at every
+state).  It keeps no graph, so home, liveness of transitions, fairness and
+CTL are refused.
+
+>>> from models.classic.timed_protocol import net
+>>> tp = net(packets=("a", "b"), net_delay=(25, 26), success=10)
+>>> res = sweep_line(tp, tp)
+>>> res.num_nodes, len(res.dead_states()), res.peak_stored < res.num_nodes
+(56, 12, True)
+"""
+
+from __future__ import annotations
+
+import heapq
+import time as _time
+from collections.abc import Callable
+from typing import Any
+
+from cpn import MultiSet, State
+
+from .base import ReductionError, ReductionRefused
+
+__all__ = ["sweep_line", "SweepLineResult"]
+
+
+class SweepLineResult:
+    """What a sweep-line run found (there is no graph: nodes were forgotten).
+
+    Attributes
+    ----------
+    net : cpn.Net
+    status : str
+        ``"Full"`` or ``"Partial"`` (a stop option ended the run).
+    stop_reason : str or None
+    num_nodes, num_arcs : int
+        States expanded and arcs followed (exact when ``regress_arcs == 0``).
+    peak_stored : int
+        The most states stored at once (the widest window of layers, plus
+        the persistent states).
+    layers : int
+        Distinct progress values swept.
+    widest_layer : int
+        The most states with one progress value.
+    regress_arcs : int
+        Arcs that decreased the progress measure.
+    sweeps : int
+    seconds : float
+    reduction : analysis.reduce.Reduction
+    """
+
+    backend = "python"
+    backend_note: str | None = None
+    reduction: Any = None
+
+    def __init__(self, net: Any) -> None:
+        self.net = net
+        self.status = "Full"
+        self.stop_reason: str | None = None
+        self.num_nodes = self.num_arcs = 0
+        self.peak_stored = 0
+        self.layers = self.widest_layer = 0
+        self.regress_arcs = 0
+        self.sweeps = 0
+        self.seconds = 0.0
+        self.condensed = False
+        self._dead: dict[State, None] = {}
+        self._bounds: Any = None
+        self.info: dict[str, Any] = {}
+
+    @property
+    def exact(self) -> bool:
+        """Whether ``num_nodes`` / ``num_arcs`` are the state space's (no state expanded twice)."""
+        return self.regress_arcs == 0
+
+    def dead_states(self) -> list[State]:
+        """The dead markings, in the order found (each once)."""
+        return list(self._dead)
+
+    def dead_markings(self) -> list[int]:
+        """The dead markings as numbers ``1 .. k`` in the order found (see :meth:`dead_states`)."""
+        return list(range(1, len(self._dead) + 1))
+
+    def state(self, n: int) -> State:
+        """Dead marking number *n* (from 1): the only states a sweep keeps."""
+        dead = self.dead_states()
+        if not (isinstance(n, int) and 1 <= n <= len(dead)):
+            from cpn import UnknownElementError
+
+            raise UnknownElementError(f"the sweep-line keeps the dead markings only: they are 1..{len(dead)}, "
+                                      f"not {n!r}")
+        return dead[n - 1]
+
+    def boundedness(self) -> Any:
+        """The boundedness section (:class:`analysis.report.Boundedness`)."""
+        return self._bounds.section()
+
+    # -- the report hooks (analysis.reduce.report) ------------------------------------------
+    def sweep_section(self, name: str) -> Any:
+        if name == "boundedness":
+            return self.boundedness()
+        if name == "liveness":
+            self.reduction.require("dead transitions")
+        self.reduction.require(name)
+        raise AssertionError(name)  # pragma: no cover - require raised
+
+    def sweep_report(self, properties: Any = ()) -> Any:
+        from ..report import Statistics, marking_text
+        from .report import ReducedReport, Refused
+
+        r = self.reduction
+        refused = []
+        for p in (properties.items() if hasattr(properties, "items") else
+                  [(None, p) for p in ([properties] if isinstance(properties, str) else properties)]):
+            name, f = p
+            text = f if isinstance(f, str) else getattr(getattr(f, "formula", f), "pretty", lambda: str(f))()
+            refused.append(((f"{name}: " if name else "") + text,
+                            str(r.refuse("a CTL formula"))))
+        st = Statistics(self.num_nodes, self.num_arcs, self.seconds, self.status, None, None, None,  # type: ignore
+                        self.stop_reason, "python", self.backend_note)
+
+        def no(section: str) -> Refused:
+            try:
+                r.require(section)
+            except ReductionRefused as e:
+                return Refused(section, str(e))
+            raise AssertionError(section)  # pragma: no cover
+
+        dead = tuple(self.dead_markings())
+        texts = {n: marking_text(self, n) for n in dead[:20]}  # type: ignore[arg-type]
+        extra = {"Peak states stored": self.peak_stored, "Layers (progress values)": self.layers,
+                 "Widest layer": self.widest_layer, "Regress arcs": self.regress_arcs, "Sweeps": self.sweeps}
+        if not self.exact:
+            extra["Note"] = "regress arcs: states may be counted in more than one sweep"
+        return ReducedReport(self.net.name, r, st, self.boundedness(), no("home"), dead, texts,
+                             no("dead transitions"), no("live transitions"), len(self.net.transitions),
+                             no("fairness"), None, None, (), tuple(refused), extra)
+
+    def __repr__(self) -> str:
+        why = f" ({self.stop_reason})" if self.stop_reason else ""
+        return (f"<sweep-line of {self.net.name}: {self.num_nodes} nodes, {self.num_arcs} arcs, peak "
+                f"{self.peak_stored} stored, {len(self._dead)} dead markings, {self.status}{why}>")
+
+
+class _Bounds:
+    """Integer and multiset bounds per place, updated state by state."""
+
+    def __init__(self, net: Any) -> None:
+        self.net = net
+        P = len(net.places)
+        self.last: list[Any] = [None] * P
+        self.up: list[dict] = [{} for _ in range(P)]
+        self.low: list[dict | None] = [None] * P
+        self.hi = [0] * P
+        self.lo: list[int | None] = [None] * P
+        self.per_marking = 0
+
+    def add(self, marking: tuple) -> None:
+        total = 0
+        last = self.last
+        for p, m in enumerate(marking):
+            n = m.size
+            total += n
+            if m is last[p]:
+                continue
+            last[p] = m
+            if n > self.hi[p]:
+                self.hi[p] = n
+            lo = self.lo[p]
+            if lo is None or n < lo:
+                self.lo[p] = n
+            items = dict(m.items())
+            up = self.up[p]
+            for v, c in items.items():
+                if c > up.get(v, 0):
+                    up[v] = c
+            low = self.low[p]
+            if low is None:
+                self.low[p] = items
+            elif low:
+                self.low[p] = {v: min(c, items.get(v, 0)) for v, c in low.items() if items.get(v, 0)}
+        if total > self.per_marking:
+            self.per_marking = total
+
+    def section(self) -> Any:
+        from ..report import Boundedness, _text
+
+        net = self.net
+        integer, upper, lower = {}, {}, {}
+        in_place = 0
+        for p in net.places:
+            i = p.index
+            integer[p.name] = (self.hi[i], self.lo[i] or 0)
+            upper[p.name] = MultiSet(self.up[i])
+            lower[p.name] = MultiSet(self.low[i] or {})
+            if self.up[i]:
+                in_place = max(in_place, max(self.up[i].values()))
+        order = sorted(integer)
+        cs = {p.name: p.colour_set for p in net.places}
+        return Boundedness({k: integer[k] for k in order}, {k: upper[k] for k in order},
+                           {k: lower[k] for k in order}, in_place, self.per_marking,
+                           {k: _text(upper[k], cs[k]) for k in order}, {k: _text(lower[k], cs[k]) for k in order})
+
+
+def sweep_line(system: Any, net: Any, *, measure: Callable[[State], Any] | None = None, condense: bool = False,
+               max_nodes: int | None = None, max_seconds: float | None = None,
+               progress: bool | None = None) -> SweepLineResult:
+    """Explore *system* (whose states are those of *net*) with the sweep-line.
+
+    *measure* is the progress measure (default: the model time of a timed
+    net); see the module docstring.
+    """
+    if measure is None:
+        if not getattr(net, "is_timed", False):
+            raise ReductionError(
+                f"the sweep-line needs a progress measure: net {net.name} is untimed, so it has no model time "
+                f"to sweep by; pass reduce=Sweep(measure=lambda state: ...), a value that arcs seldom decrease")
+        if condense:
+            raise ReductionError(
+                "the sweep-line sweeps by model time, and time condensation (condense=True) sets every state's "
+                "time to 0; explore without condense, or give a measure of your own (Sweep(measure=...))")
+
+        def measure(state: State) -> Any:
+            return state[1]
+    elif not callable(measure):
+        raise ReductionError(f"the sweep-line's measure must be a function of states, got {measure!r}")
+    res = SweepLineResult(net)
+    res.condensed = bool(condense and net.is_timed)
+    bounds = res._bounds = _Bounds(net)
+    t0 = _time.perf_counter()
+    deadline = None if max_seconds is None else t0 + max_seconds
+    s0 = system.initial_state
+    if res.condensed:
+        s0 = system.condense(s0)
+    successors = system.successors
+    cond = system.condense if res.condensed else None
+    dead = res._dead
+    persistent: set[State] = set()
+    roots = [s0]
+    widths: dict[Any, int] = {}
+
+    def value(s: State) -> Any:
+        try:
+            return measure(s)
+        except Exception as e:  # noqa: BLE001 -- the user's measure, reported with the state
+            raise ReductionError(f"the sweep-line's progress measure raised {type(e).__name__}: {e} for the "
+                                 f"state {net.format_state(s) if hasattr(net, 'format_state') else s!r}") from e
+
+    expanded = arcs = 0
+    stop = None
+    while roots and stop is None:
+        res.sweeps += 1
+        stored: dict[State, Any] = {}
+        layers: dict[Any, list[State]] = {}
+        heap: list = []
+        seq = 0
+        for s in roots:
+            if s not in stored:
+                v = value(s)
+                stored[s] = v
+                if v not in layers:
+                    layers[v] = []
+                    heapq.heappush(heap, (v, seq))
+                    seq += 1
+                layers[v].append(s)
+        roots = []
+        while heap and stop is None:
+            v, _ = heapq.heappop(heap)
+            layer = layers.pop(v)
+            i = 0
+            while i < len(layer):  # the layer grows with successors of the same progress value
+                s = layer[i]
+                i += 1
+                if max_nodes is not None and expanded >= max_nodes:
+                    stop = "max_nodes"
+                    break
+                out = successors(s)
+                expanded += 1
+                arcs += len(out)
+                bounds.add(s[0])
+                if not out:
+                    dead[s] = None
+                for _, s2 in out:
+                    if cond is not None:
+                        s2 = cond(s2)
+                    if s2 in stored:
+                        continue
+                    v2 = value(s2)
+                    if v2 < v:
+                        res.regress_arcs += 1
+                        if s2 not in persistent:
+                            persistent.add(s2)
+                            roots.append(s2)
+                        continue
+                    stored[s2] = v2
+                    if v2 == v:
+                        layer.append(s2)
+                    else:
+                        lay = layers.get(v2)
+                        if lay is None:
+                            lay = layers[v2] = []
+                            try:
+                                heapq.heappush(heap, (v2, seq))
+                            except TypeError:
+                                raise ReductionError(f"the sweep-line's progress values must be comparable; got "
+                                                     f"{v!r} and {v2!r}") from None
+                            seq += 1
+                        lay.append(s2)
+                n_stored = len(stored) + len(persistent)
+                if n_stored > res.peak_stored:
+                    res.peak_stored = n_stored
+                if deadline is not None and not (expanded & 255) and _time.perf_counter() >= deadline:
+                    stop = "max_seconds"
+                    break
+            res.layers += 1
+            widths[v] = widths.get(v, 0) + len(layer)
+            if stop is None:
+                for s in layer:  # the sweep-line passes: forget the layer
+                    del stored[s]
+    res.num_nodes, res.num_arcs = expanded, arcs
+    res.widest_layer = max(widths.values(), default=0)
+    res.seconds = _time.perf_counter() - t0
+    if stop is not None:
+        res.status, res.stop_reason = "Partial", stop
+    res.info = {"peak states stored": res.peak_stored, "widest layer": res.widest_layer,
+                "layers": res.layers, "regress arcs": res.regress_arcs, "sweeps": res.sweeps,
+                "counts exact": res.exact}
+    return res
