@@ -55,7 +55,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
                         "auto (compiled when it applies; the report says which ran)")
     p.add_argument("--reduce", metavar="METHODS", default=None,
                    help="reduce the state space: stubborn (dead markings; with --prop or model properties, their "
-                        "verdicts: LTL without next), symmetry, sweep (the sweep-line by model time: dead markings "
+                        "verdicts: LTL without next), sweep (the sweep-line by model time: dead markings "
                         "and bounds), or a '+' combination; sections and formulas a reduction does not preserve "
                         "are refused (analysis.reduce)")
     p.add_argument("--prop", action="append", default=[], metavar="FORMULA",

@@ -6,9 +6,8 @@
   (:mod:`analysis.reduce.stubborn`).  Plain, it keeps the dead markings;
   ``Stubborn(properties=[...])`` keeps the verdicts of those formulas (LTL
   without next over their places: visible places and the cycle proviso).
-* ``"symmetry"`` -- a quotient by permutations of colour sets declared
-  symmetric (:mod:`analysis.reduce.symmetry`), with orbit sizes, so that the
-  full node and arc counts are known.
+* ``"symmetry"`` -- not built yet: it is refused with a
+  :class:`ReductionError` (:mod:`analysis.reduce.symmetry` holds the plan).
 * ``"sweep"`` -- the sweep-line (:mod:`analysis.reduce.sweep`): exploration
   in order of a progress measure (model time by default) that forgets the
   states behind it, keeping the dead markings and the bounds.

@@ -84,6 +84,11 @@ class Reduction:
             f"{', '.join(self.preserves) or 'no report section'} and, of CTL, {self.formulas}. Explore "
             f"without reduce= (or with a reduction that keeps it) to get this answer")
 
+    def short(self, what: str) -> str:
+        """The refusal of *what* in one sentence, for reports."""
+        return (f"by {self.title().removeprefix('reduced by ')}, which keep "
+                f"{', '.join(self.preserves) or 'no report section'}; explore without reduce= for {what}")
+
     def require(self, section: str) -> None:
         if section not in SECTIONS:  # pragma: no cover - a programming error
             raise ValueError(f"unknown report section {section!r}; sections are {SECTIONS}")
@@ -110,4 +115,6 @@ def require_formula(ss: Any, formula: Any, predicates: Any = None, node: int = 1
     why = refusal(r, formula, predicates or {}, ss.net, node)
     if why is not None:
         text = formula.pretty() if callable(getattr(formula, "pretty", None)) else str(formula)
-        raise r.refuse(f"CTL formula {text} ({why})")
+        e = r.refuse(f"CTL formula {text} ({why})")
+        e.reason = f"{why} ({r.title()})"  # type: ignore[attr-defined]
+        raise e

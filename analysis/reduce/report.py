@@ -118,7 +118,7 @@ class ReducedReport:
             out += ["", "  Full State Space (orbit sizes summed)", f"     Nodes:  {self.full_nodes}",
                     f"     Arcs:   {self.full_arcs}"]
         for k, v in self.extra.items():
-            out += _named(k + ":", str(v))
+            out += [f"     {k}: {v}"]
         if st.scc_nodes is not None:
             out += ["", "  Scc Graph (of the reduced graph)", f"     Nodes:  {st.scc_nodes}",
                     f"     Arcs:   {st.scc_arcs}", f"     Secs:   {_secs(st.scc_seconds)}"]
@@ -266,7 +266,7 @@ def _wrap(text: str, indent: str) -> list[str]:
 
 
 def _refused_lines(x: Refused, head: bool = True) -> list[str]:
-    return ([""] if head else []) + _wrap(f"Not preserved: {x.message}", "     ")
+    return ([""] if head else []) + _wrap(f"Not preserved {x.message}", "     ")
 
 
 def _show(v: Any) -> str:
@@ -285,11 +285,11 @@ def _jsonable(v: Any) -> Any:
     return str(v)
 
 
-def _try(fn: Any, *args: Any) -> Any:
+def _try(r: Reduction, what: str, fn: Any) -> Any:
     try:
-        return fn(*args)
-    except ReductionRefused as e:
-        return Refused(getattr(fn, "__name__", "section"), str(e))
+        return fn()
+    except ReductionRefused:
+        return Refused(what, r.short(what))
 
 
 def reduced_report(ss: Any, properties: Any = ()) -> ReducedReport:
@@ -318,17 +318,17 @@ def reduced_report(ss: Any, properties: Any = ()) -> ReducedReport:
         r.require("live transitions")
         return rep.liveness(plain).live_transitions
 
-    d = _try(dead)
+    d = _try(r, "the dead markings", dead)
     texts = {n: rep.marking_text(plain, n) for n in d[:rep.DEAD_MARKINGS_SHOWN]} if not isinstance(d, Refused) \
         else {}
     full_nodes = r.info.get("full nodes")
     full_arcs = r.info.get("full arcs")
     return ReducedReport(
         ss.net.name, r, stats,
-        _try(lambda: section(ss, "boundedness")),
-        _try(lambda: section(ss, "home")),
-        d, texts, _try(dead_t), _try(live_t), len(ss.net.transitions),
-        _try(lambda: section(ss, "fairness")),
+        _try(r, "boundedness", lambda: section(ss, "boundedness")),
+        _try(r, "the home markings", lambda: section(ss, "home")),
+        d, texts, _try(r, "the dead transition instances", dead_t), _try(r, "the live transition instances", live_t),
+        len(ss.net.transitions), _try(r, "fairness", lambda: section(ss, "fairness")),
         full_nodes, full_arcs, checked, refused,
     )
 
@@ -354,5 +354,5 @@ def _properties(ss: Any, properties: Any) -> tuple[tuple, tuple]:
             out.append(check(ss, p, name=name))
         except ReductionRefused as e:
             text = p if isinstance(p, str) else getattr(p, "pretty", lambda: str(p))()
-            refused.append(((f"{name}: " if name else "") + text, str(e)))
+            refused.append(((f"{name}: " if name else "") + text, getattr(e, "reason", None) or str(e)))
     return tuple(out), tuple(refused)

@@ -48,7 +48,7 @@ from .base import ReductionError
 
 __all__ = ["StubbornSystem"]
 
-_MAX_SEEDS = 6  # enabled elements tried as the seed of a stubborn set (the smallest set wins)
+_MAX_SEEDS = 64  # enabled elements tried as the seed of a stubborn set (the smallest set wins)
 _MAX_SLOTS = 1 << 18      # larger unfoldings: dependencies between transition instances instead
 _MAX_ELEMENTS = 1 << 17
 
@@ -105,7 +105,11 @@ class StubbornSystem:
         if level != "transitions":
             from cpn.unfold import NotUnfoldable, unfold
 
+            bound = _bindings_bound(net)
             try:
+                if bound > _MAX_ELEMENTS:
+                    raise NotUnfoldable(f"net {net.name} may have up to {bound} binding elements (the product of "
+                                        f"its variables' colour-set sizes), more than {_MAX_ELEMENTS}")
                 struct = _Bindings(net, unfold(net, max_slots=_MAX_SLOTS, max_transitions=_MAX_ELEMENTS),
                                    self.visible)
             except NotUnfoldable as e:
@@ -165,6 +169,19 @@ class StubbornSystem:
         return bes if keep is None else [bes[i] for i in keep]
 
 
+def _bindings_bound(net: Any) -> int:
+    """An upper bound on the binding elements of *net*'s unfolding (without making it)."""
+    total = 0
+    for t in net.transitions:
+        n = 1
+        for cs in getattr(t, "colour_sets", ()):
+            if cs is None or not cs.is_finite:
+                return 1 << 62
+            n *= cs.size
+        total += n
+    return total
+
+
 class _Closure:
     """The search for a small stubborn set, shared by both levels.
 
@@ -175,6 +192,8 @@ class _Closure:
 
     visible_elements: tuple = ()
     visible_set: frozenset = frozenset()
+    size = 0  # the number of elements
+    _work = 0
 
     def stubborn(self, marking: tuple, bes: list) -> list[int] | None:
         """Positions in *bes* (the enabled binding elements) of a stubborn set's
@@ -191,7 +210,11 @@ class _Closure:
         seeds = sorted(enabled, key=self.cost)[:_MAX_SEEDS]
         best: list[int] | None = None
         limit = len(bes)
-        for seed in seeds:
+        self._work = 0
+        budget = 2 * self.size + 64  # elements visited over all seeds: a closure that takes in
+        for seed in seeds:            # (nearly) everything is not tried again and again
+            if self._work > budget:
+                break
             got = self._close(seed, enabled, marking, limit)
             if got is not None and len(got) < limit:
                 best, limit = got, len(got)
@@ -215,6 +238,7 @@ class _Closure:
             if pos is not None:
                 found.extend(pos)
                 if len(found) >= limit:
+                    self._work += len(members)
                     return None
                 more = conflicts(e)
                 if not visible_in and e in vis:
@@ -223,11 +247,13 @@ class _Closure:
             else:
                 more = enablers(e, marking)
                 if more is None:
+                    self._work += len(members)
                     return None
             for x in more:
                 if x not in members:
                     members.add(x)
                     stack.append(x)
+        self._work += len(members)
         return found
 
 
@@ -240,6 +266,7 @@ class _Bindings(_Closure):
         self.u = u
         self.index = {be: i for i, be in enumerate(u.labels)}
         n, U = u.num_slots, u.num_transitions
+        self.size = U
         sp = u.slot_place.tolist()
         self.slot_of = [(sp[s], u.slot_value[s]) for s in range(n)]
         pre_ptr, pre_slot, pre_count = u.pre_ptr.tolist(), u.pre_slot.tolist(), u.pre_count.tolist()
@@ -348,7 +375,7 @@ class _Transitions(_Closure):
     def __init__(self, net: Any, visible: frozenset | None) -> None:
         from cpn.inscriptions import Pattern, term_list
 
-        T = len(net.transitions)
+        T = self.size = len(net.transitions)
         reads = [frozenset(t.reads) for t in net.transitions]
         writes = [frozenset(t.writes) for t in net.transitions]
         resets: list[set] = [set() for _ in range(T)]

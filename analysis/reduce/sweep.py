@@ -133,16 +133,15 @@ class SweepLineResult:
                   [(None, p) for p in ([properties] if isinstance(properties, str) else properties)]):
             name, f = p
             text = f if isinstance(f, str) else getattr(getattr(f, "formula", f), "pretty", lambda: str(f))()
-            refused.append(((f"{name}: " if name else "") + text,
-                            str(r.refuse("a CTL formula"))))
+            refused.append(((f"{name}: " if name else "") + text, r.short("CTL")))
         st = Statistics(self.num_nodes, self.num_arcs, self.seconds, self.status, None, None, None,  # type: ignore
                         self.stop_reason, "python", self.backend_note)
 
-        def no(section: str) -> Refused:
+        def no(section: str, what: str) -> Refused:
             try:
                 r.require(section)
-            except ReductionRefused as e:
-                return Refused(section, str(e))
+            except ReductionRefused:
+                return Refused(section, r.short(what))
             raise AssertionError(section)  # pragma: no cover
 
         dead = tuple(self.dead_markings())
@@ -151,9 +150,10 @@ class SweepLineResult:
                  "Widest layer": self.widest_layer, "Regress arcs": self.regress_arcs, "Sweeps": self.sweeps}
         if not self.exact:
             extra["Note"] = "regress arcs: states may be counted in more than one sweep"
-        return ReducedReport(self.net.name, r, st, self.boundedness(), no("home"), dead, texts,
-                             no("dead transitions"), no("live transitions"), len(self.net.transitions),
-                             no("fairness"), None, None, (), tuple(refused), extra)
+        return ReducedReport(self.net.name, r, st, self.boundedness(), no("home", "the home markings"), dead,
+                             texts, no("dead transitions", "the dead transition instances"),
+                             no("live transitions", "the live transition instances"), len(self.net.transitions),
+                             no("fairness", "fairness"), None, None, (), tuple(refused), extra)
 
     def __repr__(self) -> str:
         why = f" ({self.stop_reason})" if self.stop_reason else ""

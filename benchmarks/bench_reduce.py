@@ -1,0 +1,133 @@
+"""State-space reductions: stubborn sets and the sweep-line against full exploration.
+
+    python benchmarks/bench_reduce.py                      # everything below
+    python benchmarks/bench_reduce.py --only philosophers  # or controller, sweep
+    python benchmarks/bench_reduce.py --full-seconds 120   # cap each unreduced search for the deadlock
+
+* **Stubborn sets, dining philosophers** (``models.classic.philosophers.coloured``,
+  N = 8, 12, 16, 24, 32): nodes and arcs of the full state space (compiled
+  backend, N <= 14) and of the stubborn-set graph, the time to explore the
+  reduced graph, and the time to *find the deadlock* (breadth-first search
+  stopped at the first dead marking) with and without stubborn sets.
+* **Stubborn sets, the robot controller**: the verification configuration
+  (``models.controller.net()``) and a larger one (shorter Cartesian segments
+  and a bigger PMAC buffer): nodes and time, full and reduced, and the
+  dead markings compared.
+* **The sweep-line, timed protocol** (``models.classic.timed_protocol``, no
+  losses, network delay 25..27, 3-5 packets): peak traced memory
+  (``tracemalloc``) and peak stored states against full exploration.
+"""
+
+from __future__ import annotations
+
+import argparse
+import gc
+import sys
+import time
+import tracemalloc
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from analysis import boundedness, state_space  # noqa: E402
+from models.classic import philosophers, timed_protocol  # noqa: E402
+
+
+def _dead(ss) -> set:
+    return {ss.state(n) for n in ss.dead_markings()}
+
+
+def bench_philosophers(ns, full_seconds: float) -> None:
+    print("| N | full nodes / arcs | stubborn nodes / arcs | reduced graph | deadlock found, stubborn | "
+          "deadlock found, full |")
+    print("|---|---|---|---|---|---|")
+    for n in ns:
+        net = philosophers.coloured(n)
+        full = "not explored"
+        if n <= 14:
+            ss = state_space(net)
+            full = f"{ss.num_nodes:,} / {ss.num_arcs:,}"
+        t = time.perf_counter()
+        red = state_space(net, reduce="stubborn")
+        t_red = time.perf_counter() - t
+        assert len(red.dead_markings()) == 1
+
+        def is_dead(s):
+            return not net.enabled(s)
+
+        t = time.perf_counter()
+        found = state_space(net, reduce="stubborn", stop=is_dead)
+        t_found = time.perf_counter() - t
+        assert found.stop_reason == "predicate"
+        t = time.perf_counter()
+        plain = state_space(net, stop=is_dead, max_seconds=full_seconds)
+        t_plain = time.perf_counter() - t
+        plain_txt = (f"{t_plain:.2f} s ({plain.num_nodes:,} nodes)" if plain.stop_reason == "predicate"
+                     else f"not found in {full_seconds:.0f} s ({plain.num_nodes:,} nodes)")
+        print(f"| {n} | {full} | {red.num_nodes:,} / {red.num_arcs:,} | {t_red:.2f} s | "
+              f"{t_found:.2f} s ({found.num_nodes:,} nodes) | {plain_txt} |", flush=True)
+
+
+def bench_controller() -> None:
+    import models.controller as C
+
+    print("| configuration | full nodes / arcs | time | stubborn nodes / arcs | time | same dead markings |")
+    print("|---|---|---|---|---|---|")
+    for label, kw in (("verification (net())", {}), ("max_losses=4, step_mm=10, buffer_size=4", dict(max_losses=4, step_mm=10.0, buffer_size=4))):
+        net = C.net(**kw)
+        t = time.perf_counter()
+        full = state_space(net)
+        tf = time.perf_counter() - t
+        t = time.perf_counter()
+        red = state_space(net, reduce="stubborn")
+        tr = time.perf_counter() - t
+        print(f"| {label} | {full.num_nodes:,} / {full.num_arcs:,} | {tf:.1f} s | {red.num_nodes:,} / "
+              f"{red.num_arcs:,} | {tr:.1f} s | {_dead(full) == _dead(red)} ({len(full.dead_markings())}) |",
+              flush=True)
+
+
+def _peak(fn):
+    gc.collect()
+    tracemalloc.start()
+    tracemalloc.reset_peak()
+    t = time.perf_counter()
+    out = fn()
+    secs = time.perf_counter() - t
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    return out, peak, secs
+
+
+def bench_sweep(packets_counts) -> None:
+    print("| packets | nodes / arcs | full: peak memory, time | sweep-line: peak memory, time | peak states "
+          "stored (widest layer) | same dead markings, bounds |")
+    print("|---|---|---|---|---|---|")
+    for k in packets_counts:
+        net = timed_protocol.net(packets=tuple("abcdefgh"[:k]), net_delay=(25, 27), success=10)
+        full, pf, tf = _peak(lambda: state_space(net))
+        sw, ps, ts = _peak(lambda: state_space(net, reduce="sweep"))
+        same = set(sw.dead_states()) == _dead(full) and boundedness(sw) == boundedness(full)
+        print(f"| {k} | {full.num_nodes:,} / {full.num_arcs:,} | {pf / 1e6:.1f} MB, {tf:.1f} s | {ps / 1e6:.1f} MB, "
+              f"{ts:.1f} s | {sw.peak_stored:,} ({sw.widest_layer:,}) | {same} |", flush=True)
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--only", choices=("philosophers", "controller", "sweep"))
+    ap.add_argument("--n", type=int, nargs="+", default=[8, 12, 16, 24, 32])
+    ap.add_argument("--packets", type=int, nargs="+", default=[3, 4, 5])
+    ap.add_argument("--full-seconds", type=float, default=60.0)
+    a = ap.parse_args(argv)
+    if a.only in (None, "philosophers"):
+        print("\n## Stubborn sets: coloured dining philosophers\n")
+        bench_philosophers(a.n, a.full_seconds)
+    if a.only in (None, "controller"):
+        print("\n## Stubborn sets: the robot controller\n")
+        bench_controller()
+    if a.only in (None, "sweep"):
+        print("\n## The sweep-line: timed protocol\n")
+        bench_sweep(a.packets)
+
+
+if __name__ == "__main__":
+    main()
