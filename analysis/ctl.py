@@ -449,6 +449,13 @@ class ModelChecker:
             eids = g.eids
             res.path = [els[int(eids[a])] for a in ev.arcs]
             res.loop = ev.loop
+            lift = getattr(self.ss, "lift_path", None)
+            if lift is not None and res.path:  # a symmetry quotient: a real occurrence sequence
+                qn, qloop = res.nodes, res.loop
+                res.path, res.loop = lift(node, qn[1:], res.path, qloop)
+                if qloop is not None:
+                    cyc = len(qn) - 1 - qloop
+                    res.nodes = qn[:qloop + 1] + [qn[qloop + 1 + (i % cyc)] for i in range(len(res.path) - qloop)]
         else:
             res.nodes = [node]
         return res

@@ -76,7 +76,7 @@ class ColourSet:
     :meth:`_values`.  Colour sets are immutable and compare by identity.
     """
 
-    __slots__ = ("name", "timed", "_all", "_pos")
+    __slots__ = ("name", "timed", "symmetric", "_all", "_pos")
 
     kind = "colour set"
 
@@ -85,6 +85,8 @@ class ColourSet:
             raise ColourError(f"a colour set needs a non-empty name, got {name!r}")
         self.name = name
         self.timed = bool(timed)
+        #: declared symmetric (``index(..., symmetric=True)``): a candidate for symmetry reduction
+        self.symmetric = False
         self._all: tuple | None = None
         self._pos: dict | None = None
 
@@ -827,17 +829,28 @@ def string(name: str = "STRING", timed: bool = False) -> ColourSet:
     return _String(name, timed)
 
 
-def enum(name: str, *values: str, timed: bool = False) -> ColourSet:
-    """An enumerated colour set of identifier constants (values are ``str``)."""
-    return _Enum(name, tuple(values), timed)
+def enum(name: str, *values: str, timed: bool = False, symmetric: bool = False) -> ColourSet:
+    """An enumerated colour set of identifier constants (values are ``str``).
+
+    *symmetric* declares that the net treats the values alike (up to a
+    permutation, or a rotation): symmetry reduction
+    (``state_space(net, reduce="symmetry")``) then permutes them, after
+    checking that the net really is symmetric in them.
+    """
+    cs = _Enum(name, tuple(values), timed)
+    cs.symmetric = bool(symmetric)
+    return cs
 
 
-def index(name: str, lo: int, hi: int, label: str | None = None, timed: bool = False) -> ColourSet:
+def index(name: str, lo: int, hi: int, label: str | None = None, timed: bool = False,
+          symmetric: bool = False) -> ColourSet:
     """``label(lo) .. label(hi)``; call the set to make a value: ``PH(3)``.
 
-    The label defaults to the lower-cased name.
+    The label defaults to the lower-cased name.  *symmetric*: as for :func:`enum`.
     """
-    return _Index(name, lo, hi, label or name.lower(), timed)
+    cs = _Index(name, lo, hi, label or name.lower(), timed)
+    cs.symmetric = bool(symmetric)
+    return cs
 
 
 def product(name: str, *components: ColourSet, timed: bool = False) -> ColourSet:

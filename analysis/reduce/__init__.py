@@ -6,8 +6,9 @@
   (:mod:`analysis.reduce.stubborn`).  Plain, it keeps the dead markings;
   ``Stubborn(properties=[...])`` keeps the verdicts of those formulas (LTL
   without next over their places: visible places and the cycle proviso).
-* ``"symmetry"`` -- not built yet: it is refused with a
-  :class:`ReductionError` (:mod:`analysis.reduce.symmetry` holds the plan).
+* ``"symmetry"`` -- the quotient by colour permutations
+  (:mod:`analysis.reduce.symmetry`): one canonical representative per orbit,
+  with the orbit sizes summed into the full node and arc counts.
 * ``"sweep"`` -- the sweep-line (:mod:`analysis.reduce.sweep`): exploration
   in order of a progress measure (model time by default) that forgets the
   states behind it, keeping the dead markings and the bounds.

@@ -174,10 +174,19 @@ def reduced_state_space(net: Any, reduce: Any, *, max_nodes: int | None = None, 
         elif isinstance(s, Symmetry):
             from .symmetry import SymmetrySystem
 
+            if proviso:
+                raise ReductionError("Stubborn(properties=...) cannot be combined with symmetry: the cycle proviso "
+                                     "compares nodes of the stubborn-set graph, which the quotient replaces by "
+                                     "their orbits' representatives; combine symmetry with plain 'stubborn' (dead "
+                                     "markings), or check the formulas with reduce='symmetry' alone")
             sym = system = SymmetrySystem(system, s.colour_sets)
     sweep = next((s for s in chosen if isinstance(s, Sweep)), None)
     if sweep is not None:
         from .sweep import sweep_line
+
+        if sym is not None:
+            raise ReductionError("the sweep-line cannot be combined with symmetry: it keeps no graph, and its "
+                                 "bounds would be those of the orbits' representatives; use one of them")
 
         if stop is not None or branching is not None:
             raise ReductionError("the sweep-line takes no stop predicate or branching option")
@@ -196,13 +205,66 @@ def reduced_state_space(net: Any, reduce: Any, *, max_nodes: int | None = None, 
     status = "Full" if stop_reason is None else "Partial"
     out_start = bfs.out_start if len(bfs.store) else array("i", [0])
     parent_arc = bfs.parent_arc if len(bfs.store) else array("i", [0])
-    ss = StateSpace(net, bfs.store, bfs.arcs, out_start, parent_arc, status, stop_reason,
-                    _time.perf_counter() - t0, bfs.condense, frozenset(bfs.cut_nodes))
+    cls = StateSpace if sym is None else _quotient_class()
+    ss = cls(net, bfs.store, bfs.arcs, out_start, parent_arc, status, stop_reason,
+             _time.perf_counter() - t0, bfs.condense, frozenset(bfs.cut_nodes))
     ss.backend_note = note
     if sym is not None:
-        info.update(sym.figures(ss))
+        ss.symmetry = sym
+        figures = sym.figures(ss)
+        if stub is not None:  # the orbits of a stubborn-set graph: no full counts
+            figures = {"full dead markings": figures["full dead markings"]}
+        info.update(figures)
     ss.reduction = _reduction(net, names, stub, sym, visible, proviso, info)
     return ss
+
+
+_QUOTIENT: Any = None
+
+
+def _quotient_class() -> Any:
+    """:class:`analysis.statespace.StateSpace` whose paths are lifted to real occurrence sequences."""
+    global _QUOTIENT
+    if _QUOTIENT is None:
+        from ..statespace import StateSpace
+
+        class SymmetryQuotient(StateSpace):
+            """A symmetry quotient: nodes are orbit representatives; :meth:`path_to`
+            gives a real occurrence sequence from the initial marking to a marking
+            of node *n*'s orbit (:meth:`lift_path`)."""
+
+            symmetry: Any = None
+
+            def path_to(self, n: int) -> list:
+                path = super().path_to(n)
+                return self.lift_path(1, self.nodes_in_path(n)[1:], path)[0]
+
+            def lift_path(self, start: int, nodes: list[int], path: list, loop: int | None = None) -> tuple:
+                """Lift a path of the quotient (from node *start* through *nodes*, by
+                the binding elements *path*) to a real occurrence sequence; a lasso
+                (*loop*: where its cycle starts) is unrolled until it returns to the
+                same marking.  Returns ``(path, loop)``."""
+                sym = self.symmetry
+                targets = [self.state(m) for m in nodes]
+                s0 = self.state(start)
+                if loop is None:
+                    return sym.lift(s0, targets, path)[0], None
+                pre, states = sym.lift(s0, targets[:loop], path[:loop])
+                at = states[-1] if states else s0
+                seen = {at: 0}
+                cycle: list = []
+                for _ in range(max(2, sym.order) + 1):
+                    steps, states = sym.lift(at, targets[loop:], path[loop:])
+                    cycle += steps
+                    at = states[-1]
+                    if at in seen:
+                        k = seen[at]
+                        return pre + cycle, loop + k
+                    seen[at] = len(cycle)
+                raise ReductionError("symmetry: a cycle of the quotient did not close when lifted")  # pragma: no cover
+
+        _QUOTIENT = SymmetryQuotient
+    return _QUOTIENT
 
 
 def _reduction(net: Any, names: tuple, stub: Any, sym: Any, visible: Any, proviso: bool,
