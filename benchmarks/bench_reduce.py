@@ -1,7 +1,7 @@
 """State-space reductions: stubborn sets and the sweep-line against full exploration.
 
     python benchmarks/bench_reduce.py                      # everything below
-    python benchmarks/bench_reduce.py --only philosophers  # or controller, sweep
+    python benchmarks/bench_reduce.py --only philosophers  # or controller, symmetry, sweep
     python benchmarks/bench_reduce.py --full-seconds 120   # cap each unreduced search for the deadlock
 
 * **Stubborn sets, dining philosophers** (``models.classic.philosophers.coloured``,
@@ -13,6 +13,11 @@
   (``models.controller.net()``) and a larger one (shorter Cartesian segments
   and a bigger PMAC buffer): nodes and time, full and reduced, and the
   dead markings compared.
+* **Symmetry** (``reduce="symmetry"``): the quotient of Philosophers-COL-000010
+  (rotations) and SharedMemory-COL-000010 (all permutations of the
+  processors) from ``../shared/reference/mcc`` (``--mcc DIR``): quotient nodes
+  and arcs and time, against the full state space (compiled backend) and the
+  orbit sizes summed.
 * **The sweep-line, timed protocol** (``models.classic.timed_protocol``, no
   losses, network delay 25..27, 3-5 packets): peak traced memory
   (``tracemalloc``) and peak stored states against full exploration.
@@ -86,6 +91,28 @@ def bench_controller() -> None:
               flush=True)
 
 
+def bench_symmetry(mcc: Path, instances) -> None:
+    from cpn import pnml
+
+    print("| instance | symmetry group | full nodes / arcs | full time | quotient nodes / arcs | quotient time | "
+          "orbit sizes summed: nodes / arcs | same |")
+    print("|---|---|---|---|---|---|---|---|")
+    for inst in instances:
+        net = pnml.load(mcc / inst / "model.pnml")
+        t = time.perf_counter()
+        full = state_space(net)
+        tf = time.perf_counter() - t
+        t = time.perf_counter()
+        q = state_space(net, reduce="symmetry")
+        tq = time.perf_counter() - t
+        i = q.reduction.info
+        same = (i["full nodes"], i["full arcs"], i["full dead markings"]) == (
+            full.num_nodes, full.num_arcs, len(full.dead_markings()))
+        print(f"| {inst} | {i['symmetry group']} | {full.num_nodes:,} / {full.num_arcs:,} | {tf:.1f} s "
+              f"({full.backend}) | {q.num_nodes:,} / {q.num_arcs:,} | {tq:.1f} s | {i['full nodes']:,} / "
+              f"{i['full arcs']:,} | {same} |", flush=True)
+
+
 def _peak(fn):
     gc.collect()
     tracemalloc.start()
@@ -113,7 +140,10 @@ def bench_sweep(packets_counts) -> None:
 
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--only", choices=("philosophers", "controller", "sweep"))
+    ap.add_argument("--only", choices=("philosophers", "controller", "symmetry", "sweep"))
+    ap.add_argument("--mcc", type=Path, default=Path(__file__).resolve().parents[1].parent / "shared" / "reference" / "mcc",
+                    help="the MCC models (default ../shared/reference/mcc)")
+    ap.add_argument("--instances", nargs="+", default=["Philosophers-COL-000010", "SharedMemory-COL-000010"])
     ap.add_argument("--n", type=int, nargs="+", default=[8, 12, 16, 24, 32])
     ap.add_argument("--packets", type=int, nargs="+", default=[3, 4, 5])
     ap.add_argument("--full-seconds", type=float, default=60.0)
@@ -124,6 +154,9 @@ def main(argv=None) -> None:
     if a.only in (None, "controller"):
         print("\n## Stubborn sets: the robot controller\n")
         bench_controller()
+    if a.only in (None, "symmetry"):
+        print("\n## Symmetry: MCC instances\n")
+        bench_symmetry(a.mcc, a.instances)
     if a.only in (None, "sweep"):
         print("\n## The sweep-line: timed protocol\n")
         bench_sweep(a.packets)
