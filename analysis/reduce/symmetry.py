@@ -290,19 +290,20 @@ class SymmetrySystem:
         if total > _MAX_CANDIDATES:
             raise ReductionError(f"symmetry reduction of net {self.name}: a state needs {total} orderings to be "
                                  f"made canonical (more than {_MAX_CANDIDATES}); explore without reduce='symmetry'")
-        best = None
-        hits = 0
+        # the least image, place by place: candidates not least on a place are dropped
         shapes = self.shapes
-        for labels in itertools.product(*per_group):
-            labels = list(labels)
-            img = tuple((p, tuple(sorted((shapes[p].apply(f, labels), c) for f, c in ts)))
-                        for p, ts in toks.items())
-            if best is None or img < best:
-                best, hits = img, 1
-            elif img == best:
-                hits += 1
+        alive = [list(labels) for labels in itertools.product(*per_group)]
+        best = []
+        for p, ts in toks.items():
+            apply = shapes[p].apply
+            imgs = [tuple(sorted((apply(f, labels), c) for f, c in ts)) for labels in alive]
+            least = min(imgs)
+            if len(alive) > 1:
+                alive = [labels for labels, img in zip(alive, imgs) if img == least]
+            best.append((p, least))
+        hits = len(alive)
         out = list(marking)
-        for p, ts in best or ():
+        for p, ts in best:
             un = shapes[p].unflat
             out[p] = MultiSet({un[f]: c for f, c in ts})
         return tuple(out), self.order // (hits * fixed_factor)
