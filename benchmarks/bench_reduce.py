@@ -129,6 +129,8 @@ def bench_sweep(packets_counts) -> None:
     print("| packets | nodes / arcs | full: peak memory, time | sweep-line: peak memory, time | peak states "
           "stored (widest layer) | same dead markings, bounds |")
     print("|---|---|---|---|---|---|")
+    warm = timed_protocol.net(packets=("a",), net_delay=(25, 27), success=10)  # one-off allocations, not measured
+    state_space(warm), state_space(warm, reduce="sweep")
     for k in packets_counts:
         net = timed_protocol.net(packets=tuple("abcdefgh"[:k]), net_delay=(25, 27), success=10)
         full, pf, tf = _peak(lambda: state_space(net))

@@ -17,6 +17,11 @@ Mailund 2002).  Then a state may be expanded in more than one sweep, and
 the node and arc counts are those of the expansions (an upper bound on the
 state space's), which the result says.
 
+States are kept as keys of a state store (:class:`analysis.store.StateStore`:
+one interned multiset id per place), which is rebuilt with the live states
+only when it holds more than twice the multisets they can use, so that the
+multisets of forgotten states are freed too.
+
 What it keeps: the dead markings (every one is found, each reported once)
 and the boundedness section (integer and multiset bounds, updated at every
 state).  It keeps no graph, so home, liveness of transitions, fairness and
@@ -81,6 +86,7 @@ class SweepLineResult:
         self.layers = self.widest_layer = 0
         self.regress_arcs = 0
         self.sweeps = 0
+        self.rebuilds = 0
         self.seconds = 0.0
         self.condensed = False
         self._dead: dict[State, None] = {}
@@ -229,6 +235,7 @@ def sweep_line(system: Any, net: Any, *, measure: Callable[[State], Any] | None 
     *measure* is the progress measure (default: the model time of a timed
     net); see the module docstring.
     """
+    user_measure = measure
     if measure is None:
         if not getattr(net, "is_timed", False):
             raise ReductionError(
@@ -248,17 +255,26 @@ def sweep_line(system: Any, net: Any, *, measure: Callable[[State], Any] | None 
     bounds = res._bounds = _Bounds(net)
     t0 = _time.perf_counter()
     deadline = None if max_seconds is None else t0 + max_seconds
+    # States are kept as keys of a state store (one interned multiset id per place), as in full
+    # exploration; the store is rebuilt with the live states only once it holds many more
+    # multisets than they use, so that the multisets of forgotten states go too.
+    from ..store import StateStore
+
+    store = StateStore.for_net(net)
     s0 = system.initial_state
     if res.condensed:
         s0 = system.condense(s0)
-    successors = system.successors
-    cond = system.condense if res.condensed else None
+    successor_keys = system.successor_keys
     dead = res._dead
-    persistent: set[State] = set()
-    roots = [s0]
+    persistent: set[tuple] = set()
+    roots = [store.key(s0, add=True)]
     widths: dict[Any, int] = {}
+    timed_default = user_measure is None
 
-    def value(s: State) -> Any:
+    def value(k: tuple) -> Any:
+        if timed_default:
+            return k[-1]
+        s = store.state(k)
         try:
             return measure(s)
         except Exception as e:  # noqa: BLE001 -- the user's measure, reported with the state
@@ -267,10 +283,11 @@ def sweep_line(system: Any, net: Any, *, measure: Callable[[State], Any] | None 
 
     expanded = arcs = 0
     stop = None
+    rebuild_at = 256
     while roots and stop is None:
         res.sweeps += 1
-        stored: dict[State, Any] = {}
-        layers: dict[Any, list[State]] = {}
+        stored: dict[tuple, Any] = {}
+        layers: dict[Any, list[tuple]] = {}
         heap: list = []
         seq = 0
         for s in roots:
@@ -293,15 +310,14 @@ def sweep_line(system: Any, net: Any, *, measure: Callable[[State], Any] | None 
                 if max_nodes is not None and expanded >= max_nodes:
                     stop = "max_nodes"
                     break
-                out = successors(s)
+                marking = store.marking(s)
+                out = successor_keys(marking, s, store, res.condensed)
                 expanded += 1
                 arcs += len(out)
-                bounds.add(s[0])
+                bounds.add(marking)
                 if not out:
-                    dead[s] = None
+                    dead[State(marking, s[-1])] = None
                 for _, s2 in out:
-                    if cond is not None:
-                        s2 = cond(s2)
                     if s2 in stored:
                         continue
                     v2 = value(s2)
@@ -336,6 +352,12 @@ def sweep_line(system: Any, net: Any, *, measure: Callable[[State], Any] | None 
             if stop is None:
                 for s in layer:  # the sweep-line passes: forget the layer
                     del stored[s]
+                live = len(stored) + len(persistent) + len(roots)
+                if sum(len(t) for t in store.tables) > rebuild_at + 2 * live * max(1, len(store.tables)):
+                    store, stored, layers, persistent, roots = _rebuild(net, store, stored, layers, persistent,
+                                                                        roots)
+                    rebuild_at = 256 + sum(len(t) for t in store.tables)
+                    res.rebuilds += 1
     res.num_nodes, res.num_arcs = expanded, arcs
     res.widest_layer = max(widths.values(), default=0)
     res.seconds = _time.perf_counter() - t0
@@ -343,5 +365,24 @@ def sweep_line(system: Any, net: Any, *, measure: Callable[[State], Any] | None 
         res.status, res.stop_reason = "Partial", stop
     res.info = {"peak states stored": res.peak_stored, "widest layer": res.widest_layer,
                 "layers": res.layers, "regress arcs": res.regress_arcs, "sweeps": res.sweeps,
+                "store rebuilds": res.rebuilds,
                 "counts exact": res.exact}
     return res
+
+
+def _rebuild(net: Any, store: Any, stored: dict, layers: dict, persistent: set, roots: list) -> tuple:
+    """A new store holding only the live states' multisets, and the live states re-keyed in it."""
+    from ..store import StateStore
+
+    new = StateStore.for_net(net)
+    remap: dict[tuple, tuple] = {}
+
+    def rekey(k: tuple) -> tuple:
+        k2 = remap.get(k)
+        if k2 is None:
+            k2 = remap[k] = new.key(store.state(k), add=True)  # type: ignore[assignment]
+        return k2  # type: ignore[return-value]
+
+    stored2 = {rekey(k): v for k, v in stored.items()}
+    layers2 = {v: [rekey(k) for k in lay] for v, lay in layers.items()}
+    return new, stored2, layers2, {rekey(k) for k in persistent}, [rekey(k) for k in roots]
