@@ -25,7 +25,7 @@ tuple of strings and specs.  The result records a :class:`Reduction`
 >>> ss.num_nodes < full.num_nodes, len(ss.dead_markings()) == len(full.dead_markings())
 (True, True)
 >>> ss.reduction.preserves
-('statistics', 'dead markings')
+('dead markings',)
 """
 
 from __future__ import annotations

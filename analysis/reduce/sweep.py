@@ -47,6 +47,10 @@ from .base import ReductionError, ReductionRefused
 
 __all__ = ["sweep_line", "SweepLineResult"]
 
+#: the store is rebuilt once it holds more multisets than SLACK + FACTOR x (live states x places)
+_REBUILD_SLACK = 256
+_REBUILD_FACTOR = 2
+
 
 class SweepLineResult:
     """What a sweep-line run found (there is no graph: nodes were forgotten).
@@ -283,7 +287,7 @@ def sweep_line(system: Any, net: Any, *, measure: Callable[[State], Any] | None 
 
     expanded = arcs = 0
     stop = None
-    rebuild_at = 256
+    rebuild_at = _REBUILD_SLACK
     while roots and stop is None:
         res.sweeps += 1
         stored: dict[tuple, Any] = {}
@@ -353,10 +357,11 @@ def sweep_line(system: Any, net: Any, *, measure: Callable[[State], Any] | None 
                 for s in layer:  # the sweep-line passes: forget the layer
                     del stored[s]
                 live = len(stored) + len(persistent) + len(roots)
-                if sum(len(t) for t in store.tables) > rebuild_at + 2 * live * max(1, len(store.tables)):
+                limit = rebuild_at + _REBUILD_FACTOR * live * max(1, len(store.tables))
+                if sum(len(t) for t in store.tables) > limit:
                     store, stored, layers, persistent, roots = _rebuild(net, store, stored, layers, persistent,
                                                                         roots)
-                    rebuild_at = 256 + sum(len(t) for t in store.tables)
+                    rebuild_at = _REBUILD_SLACK + sum(len(t) for t in store.tables)
                     res.rebuilds += 1
     res.num_nodes, res.num_arcs = expanded, arcs
     res.widest_layer = max(widths.values(), default=0)

@@ -43,7 +43,7 @@ it on the net (:meth:`SymmetrySystem.lift`).
 >>> from models.classic.philosophers import coloured
 >>> ss = state_space(coloured(5), reduce="symmetry")
 >>> ss.num_nodes, ss.reduction.info["full nodes"], state_space(coloured(5)).num_nodes
-(4, 11, 11)
+(18, 82, 82)
 """
 
 from __future__ import annotations

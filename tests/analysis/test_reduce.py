@@ -304,3 +304,16 @@ def test_cli_report_reduce(tmp_path, capsys):
                  "success=10", "--reduce", "sweep", "--no-progress"])
     assert code == 0
     assert "Peak states stored" in capsys.readouterr().out
+
+
+def test_sweep_line_store_rebuilds_keep_the_results(monkeypatch):
+    from analysis.reduce import sweep
+
+    net = timed_protocol.net(packets=("a", "b"), net_delay=(25, 26), success=10)
+    plain = state_space(net, reduce="sweep")
+    monkeypatch.setattr(sweep, "_REBUILD_SLACK", 0)
+    monkeypatch.setattr(sweep, "_REBUILD_FACTOR", 0)  # rebuild after every layer
+    again = state_space(net, reduce="sweep")
+    assert again.rebuilds > 10
+    assert (again.num_nodes, again.num_arcs, again.peak_stored) == (plain.num_nodes, plain.num_arcs, plain.peak_stored)
+    assert again.dead_states() == plain.dead_states() and boundedness(again) == boundedness(plain)
