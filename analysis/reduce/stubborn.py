@@ -211,8 +211,11 @@ class _Closure:
         best: list[int] | None = None
         limit = len(bes)
         self._work = 0
-        budget = 2 * self.size + 64  # elements visited over all seeds: a closure that takes in
-        for seed in seeds:            # (nearly) everything is not tried again and again
+        # elements visited over all seeds: a closure that takes in (nearly) everything is not tried
+        # again and again (Dekker-PT-010, where no state has a proper stubborn set), while a state
+        # with many enabled elements may try more seeds (the philosophers from N = 24 on)
+        budget = 2 * self.size + 64 + 16 * len(enabled)
+        for seed in seeds:
             if self._work > budget:
                 break
             got = self._close(seed, enabled, marking, limit)

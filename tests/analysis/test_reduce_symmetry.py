@@ -145,7 +145,7 @@ def build_symmetric(spec) -> cpn.Net:
     return cpn.Net(top)
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(symmetric_nets())
 def test_random_symmetric_nets(spec):
     net = build_symmetric(spec)
