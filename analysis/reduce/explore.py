@@ -144,6 +144,23 @@ def _visible(net: Any, spec: Stubborn) -> frozenset[int] | None:
     return frozenset(out)
 
 
+def _deadlock_only(net: Any, properties: Sequence[Any]) -> bool:
+    """Whether every formula of *properties* is one that plain stubborn sets keep
+    (``EF phi`` with phi implying dead, ``AG psi`` with not psi implying dead, ...)."""
+    from ..ctl_syntax import Named, Predicate, as_formula, parse
+    from .formulas import _Context, refusal
+
+    plain = Reduction(("stubborn",), ("dead markings",), "")
+    ctx = _Context(plain, {}, net)
+    for f in properties:
+        f = parse(f) if isinstance(f, str) else as_formula(f)
+        if any(isinstance(a, (Named, Predicate)) for a in ctx.iter_atoms(f)):
+            return False
+        if refusal(plain, f, {}, net) is not None:
+            return False
+    return True
+
+
 def reduced_state_space(net: Any, reduce: Any, *, max_nodes: int | None = None, max_arcs: int | None = None,
                         max_seconds: float | None = None, stop: Callable | None = None,
                         branching: Any = None, condense: bool = False, progress: bool | None = None,
@@ -165,6 +182,8 @@ def reduced_state_space(net: Any, reduce: Any, *, max_nodes: int | None = None, 
             from .stubborn import StubbornSystem
 
             visible = _visible(net, s)
+            if visible is not None and not s.visible and _deadlock_only(net, s.properties):
+                visible = None  # deadlock formulas need neither visible places nor the cycle proviso
             proviso = visible is not None
             if proviso and any(isinstance(x, Sweep) for x in chosen):
                 raise ReductionError("the sweep-line forgets the nodes that the cycle proviso of "

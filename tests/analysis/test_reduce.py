@@ -317,3 +317,13 @@ def test_sweep_line_store_rebuilds_keep_the_results(monkeypatch):
     assert again.rebuilds > 10
     assert (again.num_nodes, again.num_arcs, again.peak_stored) == (plain.num_nodes, plain.num_arcs, plain.peak_stored)
     assert again.dead_states() == plain.dead_states() and boundedness(again) == boundedness(plain)
+
+
+def test_deadlock_properties_need_no_cycle_proviso():
+    net = philosophers.coloured(8)
+    red = state_space(net, reduce=Stubborn(properties=["AG not dead", "EF dead"]))
+    assert red.reduction.proviso is False and red.reduction.visible is None
+    assert red.num_nodes == state_space(net, reduce="stubborn").num_nodes
+    assert not ctl.check(red, "AG not dead").holds
+    eat = state_space(net, reduce=Stubborn(properties=["AG not dead", 'AG tokens("Eat") <= 4']))
+    assert eat.reduction.proviso is True

@@ -213,7 +213,10 @@ def test_combinations():
     with pytest.raises(ReductionRefused):
         boundedness(q)
     with pytest.raises(ReductionError, match="cycle proviso"):
-        state_space(net, reduce=(Stubborn(properties=["AG not dead"]), "symmetry"))
+        state_space(philosophers.coloured(4), reduce=(Stubborn(properties=['AG tokens("Eat") <= 3']), "symmetry"))
+    # deadlock formulas need no proviso: plain stubborn sets, which combine with symmetry
+    both = state_space(net, reduce=(Stubborn(properties=["AG not dead"]), "symmetry"))
+    assert both.reduction.proviso is False and not ctl.check(both, "AG not dead").holds
     with pytest.raises(ReductionError, match="sweep-line cannot be combined with symmetry"):
         state_space(net, reduce=("symmetry", Sweep(measure=lambda s: 0)))
     with pytest.raises(ReductionError, match="compiled"):
