@@ -7,8 +7,14 @@ the exit code is 1 when one fails, and its counterexample is printed.
 With ``--out PATH`` the report is written atomically (temporary file, then
 ``os.replace``) and a short summary goes to stdout.
 
-Exit codes: 0 all properties hold, 1 a property fails, 2 a model or usage
-error (from :mod:`analysis.cli`).
+The output path is checked before the exploration (a missing folder, a
+folder, an unwritable device, the model's own file), so a bad ``--out`` never
+costs the work.
+
+Exit codes (:data:`analysis.cli.EXIT_CODES`): 0 a Full state space and every
+property holds, 1 a property fails, 2 a model or usage error, 3 a Partial
+state space (a stop option; ``--allow-partial`` gives 0), 130 interrupted
+(the report of the explored part is still written).
 """
 
 from __future__ import annotations
@@ -41,9 +47,9 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
                    help="parameter for a model function (repeatable; values are Python literals)")
     p.add_argument("--format", choices=("text", "json", "html"), default="text")
     p.add_argument("--out", metavar="PATH", help="write the report here (atomically) and print a summary")
-    p.add_argument("--max-nodes", type=int, default=None, metavar="N")
-    p.add_argument("--max-arcs", type=int, default=None, metavar="N")
-    p.add_argument("--max-seconds", type=float, default=None, metavar="S")
+    p.add_argument("--max-nodes", type=count_option, default=None, metavar="N")
+    p.add_argument("--max-arcs", type=count_option, default=None, metavar="N")
+    p.add_argument("--max-seconds", type=seconds_option, default=None, metavar="S")
     p.add_argument("--condense", action="store_true", help="time condensation for timed nets")
     p.add_argument("--prop", action="append", default=[], metavar="FORMULA",
                    help="CTL formula to check (repeatable); exit code 1 if one fails, "
@@ -51,10 +57,41 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--no-model-properties", action="store_true",
                    help="do not check the properties the model declares (cpn.Net(properties=...))")
     p.add_argument("--allow-partial", action="store_true",
-                   help="exit 0 when properties hold on a Partial state space (default: exit 3)")
+                   help="exit 0 on a Partial state space when no property fails (default: exit 3)")
     p.add_argument("--no-progress", action="store_true", help="never show a progress bar")
     p.set_defaults(func=run)
     return p
+
+
+#: the largest node or arc limit: no state space comes near it, and the compiled backend counts in int64
+MAX_COUNT = 2**62
+
+
+def count_option(text: str) -> int:
+    """An argparse type: an integer 0 .. :data:`MAX_COUNT`.
+
+    >>> count_option("5")
+    5
+    >>> count_option("-1")
+    Traceback (most recent call last):
+    ...
+    argparse.ArgumentTypeError: '-1' is not a count: expected an integer from 0 to 2**62
+    """
+    t = text.strip()
+    if not (t.isascii() and t.isdigit()) or len(t) > 19 or int(t) > MAX_COUNT:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a count: expected an integer from 0 to 2**62")
+    return int(t)
+
+
+def seconds_option(text: str) -> float:
+    """An argparse type: a number of seconds >= 0 (``inf`` for no limit), never NaN."""
+    try:
+        v = float(text)
+    except ValueError:
+        v = float("nan")
+    if not v >= 0:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds: expected a number >= 0")
+    return v
 
 
 def _lazy(module: str, what: str) -> Any:
@@ -67,11 +104,14 @@ def _lazy(module: str, what: str) -> Any:
 
 
 def run(args: argparse.Namespace) -> int:
-    from .loading import load_model, parse_params
+    from .files import check_output_path
+    from .loading import load_model, model_files, params_for
     from .report import standard_report
     from .statespace import state_space
 
-    net = load_model(args.model, parse_params(args.param))
+    if args.out is not None:
+        check_output_path(args.out, inputs=model_files(args.model), what="--out")
+    net = load_model(args.model, params_for(args.model, args.param))
     ss = state_space(net, max_nodes=args.max_nodes, max_arcs=args.max_arcs, max_seconds=args.max_seconds,
                      condense=args.condense, progress=False if args.no_progress else None)
     results = []
@@ -125,10 +165,17 @@ def run(args: argparse.Namespace) -> int:
                   file=stream)
     if failed:
         return 1
-    if results and ss.status != "Full" and not args.allow_partial:
-        print(f"cpn report: the state space is Partial ({ss.stop_reason}): the properties were checked on the "
-              "explored part only and are not conclusive (exit code 3; --allow-partial to accept)", file=sys.stderr)
-        return 3
+    if ss.status != "Full":
+        if ss.stop_reason == "interrupted":
+            print("cpn report: interrupted: the report describes the explored part only (exit code 130)",
+                  file=sys.stderr)
+            return 130
+        if not args.allow_partial:
+            checked = ("the properties were checked on the explored part only and are not conclusive"
+                       if results else "the report describes the explored part only")
+            print(f"cpn report: the state space is Partial ({ss.stop_reason}): {checked} "
+                  "(exit code 3; --allow-partial to accept)", file=sys.stderr)
+            return 3
     return 0
 
 

@@ -12,7 +12,10 @@ time.  Without ``--steps`` or ``--until`` a run stops after 10000 steps (or
 at a breakpoint or a dead marking).
 
 Ctrl-C ends the run: what was simulated so far is reported, marked
-*PARTIAL*, and the exit code is 130.
+*PARTIAL*, and the exit code is 130.  Output paths (``--report``, ``--log``,
+``--plot``) are checked before the run; an explicit ``--monitors NAME`` that
+the model's module does not have is an error (the default ``monitors`` may be
+absent); ``--until`` on an untimed net needs ``--steps`` (its model time stays 0).
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ import argparse
 import importlib
 import inspect
 import importlib.util
+import math
 import os
 import sys
 from typing import Any
@@ -28,8 +32,10 @@ from typing import Any
 from cpn.simlog import write_log
 from cpn.simulator import RunResult, Simulator
 
-from .loading import load_model, parse_params
-from .perf_render import plot_monitors, render_text, write_report
+from .cli_report import count_option
+from .files import check_output_path
+from .loading import ModelLoadError, _guarded, load_model, model_files, params_for
+from .perf_render import FORMATS, plot_monitors, render_text, write_report
 from .performance import performance_report, replicate
 
 __all__ = ["register", "run", "DEFAULT_STEPS"]
@@ -48,15 +54,16 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("model", metavar="MODEL", help="pkg.module:attr, file.py[:attr], file.pnml or file.cpn")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                    help="parameter for a model function (repeatable; values are Python literals)")
-    p.add_argument("--steps", type=int, default=None, metavar="N", help="stop after N steps")
-    p.add_argument("--until", type=float, default=None, metavar="TIME", help="stop at model time TIME")
-    p.add_argument("--seed", type=int, default=None, help="random seed (default: fresh, printed)")
-    p.add_argument("--replications", type=int, default=1, metavar="N", help="independent runs")
+    p.add_argument("--steps", type=count_option, default=None, metavar="N", help="stop after N steps")
+    p.add_argument("--until", type=_time_option, default=None, metavar="TIME", help="stop at model time TIME")
+    p.add_argument("--seed", type=_seed_option, default=None, help="random seed, an integer >= 0 (default: fresh, printed)")
+    p.add_argument("--replications", type=_positive_option, default=1, metavar="N", help="independent runs (>= 1)")
     p.add_argument("--report", metavar="PATH", help="write the performance report (.txt/.csv/.json/.html)")
     p.add_argument("--log", metavar="PATH", help="write the simulation log (JSON Lines; single run)")
     p.add_argument("--plot", metavar="PATH", help="plot monitor data over model time (PNG)")
-    p.add_argument("--monitors", default="monitors", metavar="NAME",
-                   help="function of the model's module returning its monitors (default: monitors; '' for none)")
+    p.add_argument("--monitors", default=None, metavar="NAME",
+                   help="function of the model's module returning its monitors (default: monitors, if the module "
+                        "has one; '' for none)")
     p.add_argument("--policy", choices=("binding", "transition"), default="binding",
                    help="random choice: uniform over binding elements (default) or CPN Tools' transition first")
     p.add_argument("--no-progress", action="store_true", help="never show a progress bar")
@@ -64,9 +71,46 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     return p
 
 
-def _monitor_factory(spec: str, name: str) -> Any:
-    """The ``monitors`` function of the module named by *spec*, or ``None``."""
-    if not name or spec.lower().endswith(".pnml"):
+def _time_option(text: str) -> float:
+    """An argparse type: a finite model time."""
+    try:
+        v = float(text)
+    except ValueError:
+        v = float("nan")
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a model time: expected a finite number")
+    return v
+
+
+def _seed_option(text: str) -> int:
+    """An argparse type: a seed, an integer >= 0 (as printed by a run: up to 128 bits and more)."""
+    t = text.strip()
+    if not (t.isascii() and t.isdigit()) or len(t) > 200:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a seed: expected an integer >= 0 (at most 200 digits)")
+    return int(t)
+
+
+def _positive_option(text: str) -> int:
+    """An argparse type: an integer >= 1."""
+    n = count_option(text) if text.strip().isdigit() else -1
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of replications: expected an integer >= 1")
+    return n
+
+
+def _monitor_factory(spec: str, name: str | None) -> Any:
+    """The monitors function *name* of the module named by *spec*, or ``None``.
+
+    ``name=None`` is the default: the module's ``monitors`` if it has one.
+    An explicit name the module does not have is a :class:`ModelLoadError`.
+    """
+    explicit = name is not None
+    name = "monitors" if name is None else name
+    if not name:
+        return None
+    if spec.lower().endswith(".pnml"):
+        if explicit:
+            raise ModelLoadError(f"--monitors {name}: a PNML file has no monitors")
         return None
     if spec.lower().endswith(".cpn"):  # the file's own monitors (cpn.cpntools.monitors)
         return lambda net: net.monitors()
@@ -76,9 +120,9 @@ def _monitor_factory(spec: str, name: str) -> Any:
         if s is None or s.loader is None:
             return None
         module = importlib.util.module_from_spec(s)
-        s.loader.exec_module(module)
+        _guarded(spec, lambda: s.loader.exec_module(module), "importing it for its monitors")  # type: ignore[union-attr]
     else:
-        module = importlib.import_module(path)
+        module = _guarded(spec, lambda: importlib.import_module(path), "importing it for its monitors")
     f = getattr(module, name, None)
     if f is None and hasattr(module, "__path__"):  # a package: try its submodule of that name
         try:
@@ -87,7 +131,14 @@ def _monitor_factory(spec: str, name: str) -> Any:
             f = None
     if inspect.ismodule(f):  # a package whose monitors live in a submodule of that name
         f = getattr(f, name, None)
-    return f if callable(f) else None
+    if not callable(f):
+        if explicit:
+            raise ModelLoadError(
+                f"--monitors {name}: module {module.__name__!r} has no function {name!r} returning monitors"
+                + (f" ({name!r} is {type(f).__name__})" if f is not None else "")
+            )
+        return None
+    return f
 
 
 def _until(value: float | None) -> Any:
@@ -133,11 +184,23 @@ def _single(args: argparse.Namespace, net: Any, factory: Any, progress: bool) ->
 
 
 def run(args: argparse.Namespace) -> int:
-    params = parse_params(args.param)
+    inputs = model_files(args.model)
+    if args.report:
+        ext = os.path.splitext(args.report)[1].lower()
+        if ext not in FORMATS:
+            raise ModelLoadError(f"--report {args.report!r}: unknown extension {ext!r}; use one of "
+                                 f"{', '.join(sorted(FORMATS))}")
+    for option, path in (("--report", args.report), ("--log", args.log), ("--plot", args.plot)):
+        if path:
+            check_output_path(path, inputs=inputs, what=option)
+    params = params_for(args.model, args.param)
     net = load_model(args.model, params)
     factory = _monitor_factory(args.model, args.monitors)
-    progress = not args.no_progress and sys.stderr.isatty()
     until = _until(args.until)
+    if until is not None and args.steps is None and not net.is_timed:
+        raise ModelLoadError(f"--until {args.until:g}: net {net.name} is untimed, so its model time stays 0 and "
+                             f"the run would never reach it; use --steps N")
+    progress = not args.no_progress and sys.stderr.isatty()
     if args.replications > 1:
         if args.log:
             print("cpn simulate: --log is for a single run; ignored with --replications", file=sys.stderr)

@@ -64,6 +64,7 @@ from __future__ import annotations
 
 import contextlib
 import contextvars
+import numbers
 import random
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
@@ -163,6 +164,8 @@ def make_random(seed: int | np.random.SeedSequence | None) -> tuple[random.Rando
     elif seed is None:
         ss = np.random.SeedSequence()
     elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+        if seed < 0:
+            raise SimulationError(f"seed must be a non-negative int, got {int(seed)!r}")
         ss = np.random.SeedSequence(int(seed))
     else:
         raise SimulationError(f"seed must be an int, a numpy SeedSequence or None, got {seed!r} ({type(seed).__name__})")
@@ -334,8 +337,16 @@ class Simulator:
         not finished) so that ``run`` can be called again, e.g. in chunks.
         Ctrl-C ends the run with ``reason="interrupted"``.
         """
-        if steps is not None and (not isinstance(steps, int) or steps < 0):
+        if steps is not None and (not isinstance(steps, int) or isinstance(steps, bool) or steps < 0):
             raise SimulationError(f"steps must be a non-negative int, got {steps!r}")
+        if until is not None:
+            if isinstance(until, bool) or not isinstance(until, numbers.Real) or until != until:
+                raise SimulationError(f"until must be a model time (a number, not NaN), got {until!r}")
+            if steps is None and not self.net.is_timed:
+                raise SimulationError(
+                    f"net {self.net.name} is untimed: its model time stays 0, so until={until!r} alone would "
+                    f"never end the run; give steps= (a step limit) as well"
+                )
         self.start()
         self._check_open()
         try:

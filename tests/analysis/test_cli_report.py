@@ -36,7 +36,7 @@ def test_params_and_limits(capsys):
                  "--format", "json"]) == 0
     d = json.loads(capsys.readouterr().out)
     assert (d["statistics"]["nodes"], d["statistics"]["arcs"]) == (26, 53)
-    assert main(["report", "models.classic.limit_protocol:net", "--max-nodes", "5", "--format", "json"]) == 0
+    assert main(["report", "models.classic.limit_protocol:net", "--max-nodes", "5", "--format", "json"]) == 3
     d = json.loads(capsys.readouterr().out)
     assert d["statistics"]["status"] == "Partial" and d["statistics"]["nodes"] <= 5
 
