@@ -115,8 +115,10 @@ def render_text(report: StandardReport, *, source: str | None = None, generated:
 
     out += _title("Boundedness Properties")
     out += ["", "  Best Integer Bounds", " " * 28 + "Upper      Lower"]
+    if not b.integer and st.nodes == 0:
+        out += ["     (no node was explored: no bounds)"]
     for name, (up, low) in b.integer.items():
-        out += _named(name, f"    {str(up).ljust(11)}{low}")
+        out += _named(name, f"    {str(up).ljust(10)} {low}")
     out += ["", "  Best Upper Multi-set Bounds"]
     for name, text in b.upper_multiset_text.items():
         out += _multiset_lines(name, text)

@@ -100,8 +100,8 @@ class Boundedness:
     integer: dict[str, tuple[int, int]]  # place instance -> (upper, lower)
     upper_multiset: dict[str, MultiSet]
     lower_multiset: dict[str, MultiSet]
-    max_tokens_in_place: int
-    max_tokens_per_marking: int
+    max_tokens_in_place: int | None  # None when no node was explored
+    max_tokens_per_marking: int | None
     upper_multiset_text: dict[str, str] = field(default_factory=dict)  # CPN Tools text, e.g. 1`ph(1)++1`ph(2)
     lower_multiset_text: dict[str, str] = field(default_factory=dict)
 
@@ -146,22 +146,38 @@ def statistics(ss: StateSpace) -> Statistics:
 
 
 def boundedness(ss: StateSpace) -> Boundedness:
+    """Best bounds over the explored nodes.
+
+    A space with no node (``max_nodes=0``) has no bounds: the dictionaries are
+    empty and the two totals ``None`` -- never a bound of 0 for a marked place.
+    Token counts beyond 64 bits are exact (Python integers).
+    """
     net = ss.net
     integer: dict[str, tuple[int, int]] = {}
     upper: dict[str, MultiSet] = {}
     lower: dict[str, MultiSet] = {}
-    per_marking = np.zeros(ss.num_nodes, dtype=np.int64)
-    max_in_place = 0
+    if ss.num_nodes == 0:
+        return Boundedness({}, {}, {}, None, None, {}, {})  # type: ignore[arg-type]
+    columns = []
+    total = 0
     for p in net.places:
         ids, values = ss.place_column(p.index)
+        sizes = [m.size for m in values]
+        total += max(sizes, default=0)
+        columns.append((p, ids, values, sizes))
+    # int64 unless a marking may hold 2**63 tokens or more (then exact Python ints)
+    dtype: Any = np.int64 if total < 2**63 else object
+    per_marking = np.zeros(ss.num_nodes, dtype=dtype)
+    max_in_place = 0
+    for p, ids, values, sizes in columns:
         used = np.unique(ids)
         distinct = [values[j] for j in used.tolist()]
-        sizes = np.array([m.size for m in values], dtype=np.int64)
-        per_marking += sizes[ids] if len(values) else 0
+        size_of = np.array(sizes, dtype=dtype)
+        per_marking += size_of[ids] if len(values) else 0
         up, low = multiset_bounds(distinct)
         if distinct:
-            s = sizes[used]
-            integer[p.name] = (int(s.max()), int(s.min()))
+            s = [sizes[j] for j in used.tolist()]
+            integer[p.name] = (int(max(s)), int(min(s)))
         else:
             integer[p.name] = (0, 0)
         upper[p.name] = MultiSet(up)

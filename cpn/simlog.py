@@ -102,10 +102,16 @@ def _parse_literal(text: str) -> Any:
 
 def write_log(entries: Iterable[LogEntry], file: str | os.PathLike | IO[str], net: Any = None,
               seed: Any = None) -> None:
-    """Write *entries* as JSON Lines to a path or an open text file."""
+    """Write *entries* as JSON Lines to a path (atomically: :func:`cpn.files.write_atomic`)
+    or an open text file."""
     if isinstance(file, (str, os.PathLike)):
-        with open(file, "w", encoding="utf-8") as f:
-            write_log(entries, f, net, seed)
+        import io
+
+        from .files import write_atomic
+
+        buf = io.StringIO()
+        write_log(entries, buf, net, seed)
+        write_atomic(file, buf.getvalue())
         return
     header = {"format": FORMAT, "version": VERSION, "net": getattr(net, "name", None), "seed": seed}
     file.write(json.dumps(header) + "\n")

@@ -471,10 +471,11 @@ def dumps(net: Net | Module, kind: str = "auto") -> str:
 
 
 def dump(net: Net | Module, path: str | os.PathLike | IO[str], kind: str = "auto") -> None:
-    """Write *net* as PNML to a path or an open text file."""
+    """Write *net* as PNML to a path (atomically: :func:`cpn.files.write_atomic`) or an open text file."""
     text = dumps(net, kind)
     if hasattr(path, "write"):
         path.write(text)  # type: ignore[union-attr]
         return
-    with open(path, "w", encoding="utf-8") as f:  # type: ignore[arg-type]
-        f.write(text)
+    from ..files import write_atomic
+
+    write_atomic(path, text)  # type: ignore[arg-type]
