@@ -68,6 +68,10 @@ __all__ = [
 #: Largest finite colour set that may be enumerated for a free variable.
 ENUMERATION_LIMIT = 10_000
 
+#: Largest colour set whose values :meth:`ColourSet.all` lists (a range of 10**9
+#: integers is a fine colour set, but not a tuple in memory); ``size`` needs no listing.
+MATERIALISE_LIMIT = 1_000_000
+
 
 class ColourSet:
     """Base class of colour sets; use the factory functions to make one.
@@ -121,20 +125,47 @@ class ColourSet:
         raise ColourError(f"colour set {self.name} is infinite: it has no all()")
 
     def all(self) -> tuple:
-        """All values, in the set's order (finite sets only)."""
+        """All values, in the set's order (finite sets of at most
+        :data:`MATERIALISE_LIMIT` values; a larger one raises :class:`ColourError`).
+
+        >>> integer("BIG", 1, 10**9).all()
+        Traceback (most recent call last):
+        ...
+        cpn.errors.ColourError: colour set BIG (int 1..1000000000) has 1000000000 values; listing them all is limited to 1000000
+        """
         if self._all is None:
             if not self.is_finite:
                 raise ColourError(f"colour set {self.describe()} is infinite: it has no all()")
+            n = self._count()
+            if n is not None and n > MATERIALISE_LIMIT:
+                raise ColourError(
+                    f"colour set {self.describe()} has {n} values; listing them all is limited to {MATERIALISE_LIMIT}"
+                )
             self._all = tuple(self._values())
         return self._all
 
+    def _count(self) -> int | None:
+        """The number of values when it is known without listing them, else None."""
+        return None
+
     @property
     def size(self) -> int:
-        """Number of values (finite sets only)."""
-        return len(self.all())
+        """Number of values (finite sets only; counted without listing them where possible).
+
+        >>> integer("BIG", 1, 10**9).size
+        1000000000
+        """
+        if not self.is_finite:
+            raise ColourError(f"colour set {self.describe()} is infinite: it has no size")
+        n = self._count()
+        return len(self.all()) if n is None else n
 
     def __len__(self) -> int:
         return self.size
+
+    def __bool__(self) -> bool:
+        # a colour set is a value, never "empty": `if cs:` must not count an infinite set
+        return True
 
     def __iter__(self) -> Iterator:
         return iter(self.all())
@@ -291,6 +322,9 @@ class _Int(ColourSet):
     def _values(self) -> Iterable:
         return range(self.lo, self.hi + 1)
 
+    def _count(self) -> int | None:
+        return self.hi - self.lo + 1 if self.is_finite else None
+
     def ordinal(self, value: Any) -> int:
         if value not in self:
             raise ColourError(f"{value!r} is not in colour set {self.describe()}")
@@ -419,6 +453,9 @@ class _Index(ColourSet):
     def _values(self) -> Iterable:
         return (self._type(i) for i in range(self.lo, self.hi + 1))
 
+    def _count(self) -> int | None:
+        return self.hi - self.lo + 1
+
     def ordinal(self, value: Any) -> int:
         if value not in self:
             raise ColourError(f"{value!r} is not in colour set {self.describe()}")
@@ -453,6 +490,15 @@ class _Index(ColourSet):
 # structured colour sets
 
 
+def _product_count(components: tuple[ColourSet, ...]) -> int | None:
+    n = 1
+    for c in components:
+        if not c.is_finite:
+            return None
+        n *= c.size
+    return n
+
+
 class _Product(ColourSet):
     __slots__ = ("components",)
     kind = "product"
@@ -478,6 +524,9 @@ class _Product(ColourSet):
 
     def _values(self) -> Iterable:
         return itertools.product(*(c.all() for c in self.components))
+
+    def _count(self) -> int | None:
+        return _product_count(self.components)
 
     def key(self, value: Any) -> Any:
         return tuple(c.key(v) for c, v in zip(self.components, value))
@@ -571,6 +620,9 @@ class _Record(ColourSet):
 
     def _values(self) -> Iterable:
         return (self._type(t) for t in itertools.product(*(c.all() for c in self.fields.values())))
+
+    def _count(self) -> int | None:
+        return _product_count(tuple(self.fields.values()))
 
     def key(self, value: Any) -> Any:
         return tuple(c.key(v) for c, v in zip(self.fields.values(), value))
@@ -770,6 +822,9 @@ class _Alias(ColourSet):
 
     def _values(self) -> Iterable:
         return self.base.all()
+
+    def _count(self) -> int | None:
+        return self.base.size if self.base.is_finite else None
 
     def ordinal(self, value: Any) -> int:
         return self.base.ordinal(value)

@@ -595,7 +595,10 @@ def compile_transition(
             def emit_ready(depth: int, fail: str) -> None:
                 for gd in list(guards_left):
                     if set(parameters(gd)) <= bnd:
-                        g.emit(depth, f"if not {call_code(gd)}: {fail}")
+                        r = g.tmp("_gv")  # a guard returns a bool: "no", 1 or None are errors, not "true"
+                        g.emit(depth, f"{r} = {call_code(gd)}")
+                        g.emit(depth, f"if {r} is not True and ({r} is False or _gbool({r}, "
+                                      f"{g.const(_guard_label(gd, where), '_gl')}) is False): {fail}")
                         guards_left.remove(gd)
                 for pidx in list(checks_left):
                     if place_vars(pidx) <= bnd:
@@ -616,14 +619,16 @@ def compile_transition(
                     else:
                         g.emit(depth, f"if {d}.get({val}, 0) < {k}: {fail}")
                     return
+                incs = f"{g.const(places[pidx].colour_set, '_cs')}, {places[pidx].name!r}, {where!r}"
                 if not timed and len(terms) == 1:
                     k, term = terms[0]
                     e = g.tmp("_e")
                     g.emit(depth, f"{e} = {call_code(term)}")
                     cache[(pidx, 0)] = e
                     g.emit(depth, f"if isinstance({e}, _MSType):")
-                    g.emit(depth + 1, f"if not _covers({d}, {{_v: _n * {k} for _v, _n in {e}._d.items()}}): {fail}")
-                    g.emit(depth, f"elif {d}.get({e}, 0) < {k}: {fail}")
+                    g.emit(depth + 1, f"if not _covers({d}, {{_v: _n * {k} for _v, _n in {e}._d.items()}}): "
+                                      f"_incs({e}, {incs}); {fail}")
+                    g.emit(depth, f"elif {d}.get({e}, 0) < {k}: _incs({e}, {incs}); {fail}")
                     return
                 if timed and len(terms) == 1 and isinstance(terms[0][1], Pattern):
                     k, term = terms[0]
@@ -635,6 +640,7 @@ def compile_transition(
                     return
                 m = g.tmp("_m")
                 g.emit(depth, f"{m} = {{}}")
+                exprs: list[str] = []
                 for i, (k, term) in enumerate(terms):
                     if isinstance(term, Pattern):
                         val = value_code(term)
@@ -643,7 +649,9 @@ def compile_transition(
                         e = g.tmp("_e")
                         g.emit(depth, f"{e} = {call_code(term)}")
                         cache[(pidx, i)] = e
+                        exprs.append(e)
                         g.emit(depth, f"_acc({m}, {e}, {k})")
+                fail = "".join(f"_incs({e}, {incs}); " for e in exprs) + fail
                 if timed:
                     r = g.tmp("_r")
                     g.emit(depth, f"{r} = _ready({d}, {m})")
@@ -707,8 +715,8 @@ def compile_transition(
                 g.emit(depth, f"yield {btuple}, _rt")
             else:
                 g.emit(depth, f"yield {btuple}")
-            g.emit(1, "except _CPNError:")
-            g.emit(2, "raise")
+            g.emit(1, "except _CPNError as e:")
+            g.emit(2, f"raise _ctx(e, locals(), {where!r}, globals())")
             g.emit(1, "except Exception as e:")
             g.emit(2, f"raise _IE(_explain(e, locals(), {where!r}, globals())) from e")
             return "\n".join(g.lines)
@@ -723,8 +731,8 @@ def compile_transition(
         gen_apply_body(2, {}, unpack=True)
         depth = 2
         g.emit(depth, "return tuple(L)")
-        g.emit(1, "except _CPNError:")
-        g.emit(2, "raise")
+        g.emit(1, "except _CPNError as e:")
+        g.emit(2, f"raise _ctx(e, locals(), {where!r}, globals())")
         g.emit(1, "except Exception as e:")
         g.emit(2, f"raise _IE(_explain(e, locals(), {where!r}, globals())) from e")
         apply_src = "\n".join(g.lines)
@@ -732,6 +740,9 @@ def compile_transition(
         source = enum_src + "\n\n" + apply_src + "\n\n" + fused_src + "\n"
         ns = dict(g.ns)
         ns["_explain"] = _explain
+        ns["_ctx"] = _in_context
+        ns["_gbool"] = _guard_bool
+        ns["_incs"] = _input_in_cs
         ns["_labels"] = _inscription_labels(tr, ins, outs, places)
         ns["_src"] = source.split("\n")
         exec(compile(source, f"<cpn transition {ft.name}>", "exec"), ns)
@@ -858,6 +869,43 @@ def _explain(e: BaseException, loc: dict, where: str, ns: dict) -> str:
     if isinstance(e, TypeError) and "unhashable" in str(e):
         hint = "; an arc expression must return a MultiSet (cpn.ms(...)) or one hashable token, not a list/set/dict"
     return f"{where}: {label}{origin} raised {type(e).__name__}: {e} for binding <{binding}>{hint}"
+
+
+def _guard_label(gd: Callable, where: str) -> str:
+    code = getattr(gd, "__code__", None)
+    origin = f" ({code.co_filename}:{code.co_firstlineno})" if code is not None else ""
+    return f"{where}: the guard{origin}"
+
+
+def _guard_bool(value: Any, label: str) -> bool:
+    """What a guard returned, as a bool: a numpy bool is one; anything else is an error."""
+    if type(value).__module__ == "numpy" and type(value).__name__ in ("bool", "bool_"):
+        return bool(value)
+    raise InscriptionError(f"{label} returned {value!r} ({type(value).__name__}); a guard must return a bool")
+
+
+def _input_in_cs(r: Any, cs: ColourSet, place: str, where: str) -> None:
+    """Raise when an input-arc expression asks for a token its place can never hold
+    (called only when the demand is not covered, so the check costs nothing otherwise)."""
+    for v in (r.distinct() if isinstance(r, MultiSet) else (r,)):
+        if v not in cs:
+            raise ColourError(
+                f"{where} takes token {v!r} from place {place} (its input arc expression returned it), "
+                f"which is not in colour set {cs.describe()}"
+            )
+
+
+def _in_context(e: CPNError, loc: dict, where: str, ns: dict) -> CPNError:
+    """*e*, raised inside an inscription, with the transition instance, the inscription
+    and the binding in front of its message (unless it names the transition already)."""
+    if where in str(e):
+        return e
+    try:
+        new = type(e)(_explain(e, loc, where, ns))
+    except Exception:  # noqa: BLE001 -- an error class with another signature
+        new = InscriptionError(_explain(e, loc, where, ns))
+    new.__cause__ = e
+    return new
 
 
 def _output_error(value: Any, var: str, where: str, cs: ColourSet) -> ColourError:

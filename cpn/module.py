@@ -23,6 +23,7 @@ cpn.errors.ModelError: module Philosophers already has a place named 'Think'
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -160,8 +161,8 @@ class Module:
             if old is not None and old.colour_set is not v.colour_set:
                 raise ModelError(
                     f"module {self.name}: variable {v.name!r} declared twice with different colour sets "
-                    f"({old.colour_set.name if old.colour_set else None} and "
-                    f"{v.colour_set.name if v.colour_set else None})"
+                    f"({old.colour_set.name if old.colour_set is not None else None} and "
+                    f"{v.colour_set.name if v.colour_set is not None else None})"
                 )
             self._declared[v.name] = v
 
@@ -226,6 +227,11 @@ class Module:
             guards: tuple = ()
         elif callable(guard):
             guards = (guard,)
+        elif isinstance(guard, (str, bytes)) or not isinstance(guard, Iterable):
+            raise ModelError(
+                f"{where}: guard = {guard!r} ({type(guard).__name__}); expected a callable returning a bool "
+                f"(e.g. lambda x: x > 0), a list of them, or None"
+            )
         else:
             guards = tuple(guard)
         for g in guards:
@@ -242,8 +248,8 @@ class Module:
             raise ModelError(f"{where}: priority must be an int (smaller is higher), got {priority!r}")
         if not callable(delay) and not _is_number(delay):
             raise ModelError(f"{where}: delay must be a number or a callable, got {delay!r}")
-        if _is_number(delay) and delay < 0:
-            raise ModelError(f"{where}: negative delay {delay}")
+        if _is_number(delay) and not 0 <= delay < math.inf:
+            raise ModelError(f"{where}: {_bad_delay(delay)}")
         tr = Transition(self, name, guards, code, outputs, delay, priority, tuple(variables))
         self._transitions[name] = tr
         return tr
@@ -327,9 +333,9 @@ class Module:
         if src_is_place:
             pl = self._resolve_place(source, where)
             tr = self._resolve_transition(target, where)
-            if delay is not None and not both and (not _is_number(delay) or delay < 0):
+            if delay is not None and not both and (not _is_number(delay) or not 0 <= delay < math.inf):
                 raise ModelError(
-                    f"{where}: the time inscription of an input arc must be a non-negative number, got {delay!r}"
+                    f"{where}: the time inscription of an input arc must be a non-negative number (finite), got {delay!r}"
                 )
             arc = Arc(pl, tr, "in", inscription, None if both else delay)
             self._arcs.append(arc)
@@ -340,8 +346,8 @@ class Module:
             pl = self._resolve_place(target, where)
             if delay is not None and not callable(delay) and not _is_number(delay):
                 raise ModelError(f"{where}: delay must be a number or a callable, got {delay!r}")
-            if _is_number(delay) and delay < 0:
-                raise ModelError(f"{where}: negative delay {delay}; delays must be >= 0")
+            if _is_number(delay) and not 0 <= delay < math.inf:
+                raise ModelError(f"{where}: {_bad_delay(delay)}")
             arc = Arc(pl, tr, "out", inscription, delay)
             self._arcs.append(arc)
             if both:
@@ -387,6 +393,11 @@ def _pattern_vars(term: Any) -> list[Var]:
             out.extend(_pattern_vars(i))
         return out
     return []
+
+
+def _bad_delay(delay: float) -> str:
+    what = "negative delay" if delay < 0 else "delay"
+    return f"{what} {delay!r}; expected a finite number >= 0"
 
 
 def _is_number(x: Any) -> bool:
