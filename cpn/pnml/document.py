@@ -25,7 +25,8 @@ from dataclasses import dataclass, field
 
 from .errors import PNMLError
 
-__all__ = ["Node", "ArcNode", "Document", "parse_document", "local", "describe", "child", "children", "text_of"]
+__all__ = ["Node", "ArcNode", "Document", "parse_document", "local", "describe", "child", "children", "text_of",
+           "integer", "net_kind", "MAX_STRUCTURE_DEPTH", "MAX_DIGITS"]
 
 NET_TYPES = {
     "ptnet": "pt",
@@ -35,6 +36,71 @@ NET_TYPES = {
     "highlevelnet": "symmetric",
     "pt-hlpng": "symmetric",
 }
+
+#: the net type URIs of ISO/IEC 15909-2 (the whole URI is checked, not its last segment)
+_TYPE_URI = re.compile(r"https?://www\.pnml\.org/version-2009/grammar/([a-z-]+?)(?:\.pntd)?/?")
+
+#: the deepest nesting of elements inside one ``<structure>`` (a term or a sort) that is read;
+#: the Model Checking Contest models nest at most 10 deep
+MAX_STRUCTURE_DEPTH = 100
+
+#: the most digits in a number of a PNML file (a count, a multiplicity, a range bound)
+MAX_DIGITS = 30
+
+_DECIMAL = re.compile(r"[+-]?[0-9]+")
+
+
+def integer(text: str | None, where: str, what: str) -> int:
+    """The integer written in *text*: ASCII digits with an optional sign, nothing else.
+
+    ``1_0``, ``٣`` (an Arabic-Indic digit), ``1e3`` and blanks inside are
+    refused, as is a number of more than :data:`MAX_DIGITS` digits.
+
+    >>> integer(" 12 ", "<place>", "initial marking")
+    12
+    >>> integer("1_0", "<place>", "initial marking")
+    Traceback (most recent call last):
+    ...
+    cpn.pnml.errors.PNMLError: <place>: initial marking '1_0' is not an integer; expected decimal digits 0-9
+    """
+    t = (text or "").strip()
+    if not _DECIMAL.fullmatch(t):
+        raise PNMLError(f"{where}: {what} {text!r} is not an integer; expected decimal digits 0-9")
+    if len(t.lstrip("+-")) > MAX_DIGITS:
+        raise PNMLError(f"{where}: {what} has {len(t.lstrip('+-'))} digits; at most {MAX_DIGITS} are read")
+    return int(t)
+
+
+def net_kind(net: ET.Element) -> str:
+    """``"pt"`` or ``"symmetric"`` for the type URI of *net*, else :class:`PNMLError`."""
+    ntype = net.get("type")
+    if not ntype:
+        raise PNMLError(f"{describe(net)} has no type attribute; expected a ptnet or symmetricnet type URI")
+    m = _TYPE_URI.fullmatch(ntype.strip())
+    if m is None or m.group(1) not in NET_TYPES:
+        raise PNMLError(
+            f"{describe(net)}: unknown net type {ntype!r}; expected "
+            "http://www.pnml.org/version-2009/grammar/ptnet or .../symmetricnet"
+        )
+    return NET_TYPES[m.group(1)]
+
+
+def check_depth(net: ET.Element) -> None:
+    """Refuse a ``<structure>`` nested deeper than :data:`MAX_STRUCTURE_DEPTH` (iteratively:
+    the nesting itself must not exhaust the stack).  Only labels are walked, so a large
+    P/T net (no structures) costs one pass of ``iter`` in C."""
+    for tag in ("place", "transition", "arc", "declaration"):
+        for owner in net.iterfind(f".//{{*}}{tag}"):
+            for st in owner.iterfind(".//{*}structure"):
+                stack = [(c, 1) for c in st]
+                while stack:
+                    el, depth = stack.pop()
+                    if depth > MAX_STRUCTURE_DEPTH:
+                        raise PNMLError(
+                            f"{describe(owner)}: a term or sort nested more than {MAX_STRUCTURE_DEPTH} elements "
+                            f"deep (at {describe(el)}); expected a shallower term"
+                        )
+                    stack.extend((c, depth + 1) for c in el)
 
 
 def local(tag: str) -> str:
@@ -150,16 +216,9 @@ def parse_document(text: str | bytes, net_id: str | None = None) -> Document:
     nid = net.get("id")
     if not nid:
         raise PNMLError("<net> has no id attribute; expected <net id=\"...\" type=\"...\">")
-    ntype = net.get("type")
-    if not ntype:
-        raise PNMLError(f"{describe(net)} has no type attribute; expected a ptnet or symmetricnet type URI")
-    short = re.split(r"[/#]", ntype.rstrip("/"))[-1].lower()
-    if short not in NET_TYPES:
-        raise PNMLError(
-            f"{describe(net)}: unknown net type {ntype!r}; expected "
-            "http://www.pnml.org/version-2009/grammar/ptnet or .../symmetricnet"
-        )
-    doc = Document(nid, NET_TYPES[short], ntype, net, name=text_of(child(net, "name")))
+    kind = net_kind(net)
+    check_depth(net)
+    doc = Document(nid, kind, net.get("type"), net, name=text_of(child(net, "name")))  # type: ignore[arg-type]
 
     refs: dict[str, tuple[str, str, ET.Element]] = {}  # id -> (kind, ref, element)
     raw_arcs: list[ET.Element] = []
@@ -174,12 +233,18 @@ def parse_document(text: str | bytes, net_id: str | None = None) -> Document:
         seen[i] = el
         return i
 
-    def visit(container: ET.Element) -> None:
-        for el in container:
+    def visit(top: ET.Element) -> None:
+        # pages nest arbitrarily deep: an explicit stack, in document order
+        todo = [iter(top)]
+        while todo:
+            el = next(todo[-1], None)
+            if el is None:
+                todo.pop()
+                continue
             tag = local(el.tag)
             if tag == "page":
                 note_id(el)
-                visit(el)
+                todo.append(iter(el))
             elif tag in ("place", "transition"):
                 i = note_id(el)
                 node = Node(i, tag, el, text_of(child(el, "name")))

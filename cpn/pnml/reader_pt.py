@@ -24,7 +24,7 @@ from ..inscriptions import Const, Copies
 from ..module import Module
 from ..multiset import MultiSet
 from ..net import Net
-from .document import Document, child, describe, module_name, node_names, text_of
+from .document import Document, child, describe, integer, local, module_name, node_names, text_of
 from .errors import PNMLError
 
 __all__ = ["build_pt_module", "build_pt", "natural"]
@@ -38,13 +38,7 @@ def natural(owner: ET.Element, label: str, default: int, positive: bool) -> int:
     text = text_of(lab)
     if text is None:
         raise PNMLError(f"{describe(owner)}: <{label}> has no <text>; expected <{label}><text>n</text></{label}>")
-    try:
-        n = int(text)
-    except ValueError:
-        raise PNMLError(
-            f"{describe(owner)}: <{label}> text {text!r} is not an integer; "
-            f"expected a {'positive' if positive else 'non-negative'} integer"
-        ) from None
+    n = integer(text, describe(owner), f"<{label}> text")
     if n < (1 if positive else 0):
         raise PNMLError(
             f"{describe(owner)}: <{label}> is {n}; expected a {'positive' if positive else 'non-negative'} integer"
@@ -52,8 +46,28 @@ def natural(owner: ET.Element, label: str, default: int, positive: bool) -> int:
     return n
 
 
+#: labels of high-level nets; in a net typed ptnet they mean the type URI is wrong
+_HIGH_LEVEL = {"place": ("type", "hlinitialMarking"), "arc": ("hlinscription",), "transition": ("condition",)}
+
+
+def _refuse_high_level(doc: Document) -> None:
+    """A ``ptnet`` with high-level labels is not read as a P/T net with those labels ignored."""
+    found = [(el, local(c.tag)) for el in doc.element.iter() if local(el.tag) in _HIGH_LEVEL
+             for c in el if local(c.tag) in _HIGH_LEVEL[local(el.tag)]]
+    if doc.declarations:
+        found.insert(0, (doc.element, "declaration"))
+    if found:
+        el, label = found[0]
+        raise PNMLError(
+            f"{describe(el)} has <{label}>, a high-level label, but the net type is {doc.net_type!r} (a P/T net); "
+            f"expected <initialMarking>/<inscription> with <text>, or the net type "
+            f"http://www.pnml.org/version-2009/grammar/symmetricnet"
+        )
+
+
 def build_pt_module(doc: Document) -> Module:
     """The module of a P/T net document."""
+    _refuse_high_level(doc)
     top = Module(module_name(doc))
     pnames = node_names(doc.places)
     tnames = node_names(doc.transitions)

@@ -44,6 +44,7 @@ pages.
 
 from __future__ import annotations
 
+import contextlib
 import keyword
 import re
 import xml.etree.ElementTree as ET
@@ -55,7 +56,7 @@ from ..errors import CPNError
 from ..inscriptions import Var
 from ..module import Module
 from ..net import Net
-from .document import Document, child, children, describe, local, module_name, node_names
+from .document import MAX_DIGITS, Document, child, children, describe, integer, local, module_name, node_names
 from .errors import PNMLError
 from .terms import (
     Add,
@@ -81,6 +82,8 @@ from .terms import (
 )
 
 __all__ = ["SymmetricReader", "build_symmetric"]
+
+_DIGITS = re.compile(rf"-?[0-9]{{1,{MAX_DIGITS}}}")
 
 SORT_TAGS = ("usersort", "dot", "bool", "cyclicenumeration", "finiteenumeration", "finiteintrange", "productsort")
 CONSTANT_TAGS = ("useroperator", "dotconstant", "finiteintrangeconstant", "numberconstant", "booleanconstant")
@@ -224,10 +227,10 @@ class SymmetricReader:
         )
 
     def _range(self, el: ET.Element, where: str) -> tuple[int, int]:
-        try:
-            lo, hi = int(el.get("start", "")), int(el.get("end", ""))
-        except ValueError:
-            raise PNMLError(f"{where}: {describe(el)} needs integer start and end attributes") from None
+        if el.get("start") is None or el.get("end") is None:
+            raise PNMLError(f"{where}: {describe(el)} needs integer start and end attributes")
+        lo = integer(el.get("start"), f"{where}: {describe(el)}", "start")
+        hi = integer(el.get("end"), f"{where}: {describe(el)}", "end")
         if lo > hi:
             raise PNMLError(f"{where}: {describe(el)} is empty (start > end)")
         return lo, hi
@@ -241,10 +244,7 @@ class SymmetricReader:
             cs = colours.enum(name, *names)
             values: list[Any] = list(names)
         else:
-            try:
-                ints = [int(n) for n in names]
-            except ValueError:
-                ints = []
+            ints = [int(n) for n in names] if all(_DIGITS.fullmatch(n) for n in names) else []
             lo = ints[0] if ints and ints == list(range(ints[0], ints[0] + len(ints))) else 1
             cs = colours.index(name, lo, lo + len(names) - 1)
             values = list(cs.all())
@@ -316,10 +316,9 @@ class SymmetricReader:
         return self._anon
 
     def _number(self, el: ET.Element, where: str) -> int:
-        try:
-            n = int(el.get("value", ""))
-        except ValueError:
-            raise PNMLError(f"{where}: {describe(el)} needs an integer value attribute") from None
+        if el.get("value") is None:
+            raise PNMLError(f"{where}: {describe(el)} needs an integer value attribute")
+        n = integer(el.get("value"), f"{where}: {describe(el)}", "value")
         if n < 0:
             raise PNMLError(f"{where}: {describe(el)}: a multiplicity must be non-negative, got {n}")
         return n
@@ -360,10 +359,9 @@ class SymmetricReader:
                 raise PNMLError(f"{where}: {describe(el)}: value must be \"true\" or \"false\"")
             return ConstT(val == "true", BOOL)
         if tag in ("finiteintrangeconstant", "numberconstant"):
-            try:
-                n = int(el.get("value", ""))
-            except ValueError:
-                raise PNMLError(f"{where}: {describe(el)} needs an integer value attribute") from None
+            if el.get("value") is None:
+                raise PNMLError(f"{where}: {describe(el)} needs an integer value attribute")
+            n = integer(el.get("value"), f"{where}: {describe(el)}", "value")
             if tag == "finiteintrangeconstant":
                 rng = child(el, "finiteintrange")
                 if rng is None:
@@ -493,14 +491,17 @@ def build_symmetric_module(doc: Document) -> tuple[Module, SymmetricReader]:
                 raise PNMLError(
                     f"{where}: the initial marking uses variable {vs[0].name!r}; expected a closed term"
                 )
-            init = closed_value(t)
-        places[node.id] = top.place(pnames[node.id], cs, init=init)
+            with _at(where):
+                init = closed_value(t)
+        with _at(where):
+            places[node.id] = top.place(pnames[node.id], cs, init=init)
     transitions = {}
     for node in doc.transitions:
         where = f"transition {node.id!r}"
         cond = _structure_term(node.element, "condition")
-        gs = guards(r.condition(cond, where)) if cond is not None else []
-        transitions[node.id] = top.transition(tnames[node.id], guard=gs or None)
+        with _at(where):
+            gs = guards(r.condition(cond, where)) if cond is not None else []
+            transitions[node.id] = top.transition(tnames[node.id], guard=gs or None)
     for arc in doc.arcs:
         where = f"arc {arc.id!r}"
         pid = arc.source if arc.source in places else arc.target
@@ -514,15 +515,46 @@ def build_symmetric_module(doc: Document) -> tuple[Module, SymmetricReader]:
                 )
             ins: Any = None
         else:
-            ins = arc_inscription(r.multiset(term_el, pl.colour_set, where))
-        if arc.source in places:
-            top.arc(pl, transitions[arc.target], ins)
-        else:
-            top.arc(transitions[arc.source], pl, ins)
+            with _at(where):
+                ins = arc_inscription(r.multiset(term_el, pl.colour_set, where))
+        with _at(where):
+            if arc.source in places:
+                top.arc(pl, transitions[arc.target], ins)
+            else:
+                top.arc(transitions[arc.source], pl, ins)
     return top, r
+
+
+@contextlib.contextmanager
+def _at(where: str) -> Any:
+    """The engine's errors about what is being built here become :class:`PNMLError` naming *where*."""
+    try:
+        yield
+    except PNMLError:
+        raise
+    except CPNError as e:
+        raise PNMLError(f"{where}: {e}") from None
 
 
 def build_symmetric(doc: Document) -> Net:
     """The compiled (coloured, not unfolded) net of a symmetric-net document."""
     top, r = build_symmetric_module(doc)
     return Net(top, declarations=list(r.variables.values()), name=doc.net_id)
+
+
+def _named_errors(build: Any) -> Any:
+    """*build* with the engine's errors about an element (a colour set too large to list,
+    a bad initial marking) turned into :class:`PNMLError` naming the PNML element."""
+    def wrapped(doc: Document) -> Any:
+        try:
+            return build(doc)
+        except PNMLError:
+            raise
+        except CPNError as e:
+            raise PNMLError(f"{describe(doc.element)}: {e}") from None
+    wrapped.__doc__ = build.__doc__
+    wrapped.__name__ = build.__name__
+    return wrapped
+
+
+build_symmetric_module = _named_errors(build_symmetric_module)

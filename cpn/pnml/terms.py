@@ -35,6 +35,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..colours import ColourSet
+from ..errors import ColourError
 from ..inscriptions import Const, Copies, Sum, Tuple, Var
 from ..multiset import MultiSet
 
@@ -267,7 +268,12 @@ class _Gen:
                 return repr(t.value)
             return self.const(t.value)
         if isinstance(t, Succ):
-            return f"{self.table('succ', t.cs, t.step)}[{self.value(t.arg)}]"
+            cs = t.cs
+            if getattr(cs, "kind", "") == "int" and cs.is_finite:
+                # arithmetic, not a table: a range may have 10**9 values
+                lo, n = cs.lo, cs.size  # type: ignore[attr-defined]
+                return f"({lo} + ({self.value(t.arg)} - {lo} + {t.step}) % {n})"
+            return f"{self.table('succ', cs, t.step)}[{self.value(t.arg)}]"
         if isinstance(t, TupleT):
             return "(" + "".join(self.value(i) + ", " for i in t.items) + ")"
         if isinstance(t, BoolConst):
@@ -334,9 +340,18 @@ class _Gen:
 
     def function(self, body: str, vs: tuple[Var, ...], term: Term) -> Callable:
         params = ", ".join(v.name for v in vs)
-        fn = eval(f"lambda {params}: {body}", self.ns)  # compiled once, at load time
+        fn = _compile(f"lambda {params}: {body}", self.ns)  # compiled once, at load time
         fn.pnml_term = term
         return fn
+
+
+def _compile(source: str, ns: dict) -> Any:
+    """``eval`` of generated code; a term too deep for Python's parser is a :class:`ColourError`
+    (the reader limits nesting first: :data:`cpn.pnml.document.MAX_STRUCTURE_DEPTH`)."""
+    try:
+        return eval(source, ns)
+    except (SyntaxError, RecursionError, MemoryError) as e:
+        raise ColourError(f"a term too deeply nested to translate ({type(e).__name__}: {e})") from None
 
 
 def _sort_of(t: Term) -> ColourSet | None:
@@ -374,7 +389,7 @@ def _pattern(t: Term) -> Any:
 def closed_value(t: Term) -> MultiSet:
     """The multiset denoted by a term without variables."""
     g = _Gen()
-    return eval(g.multiset(t), g.ns)
+    return _compile(g.multiset(t), g.ns)
 
 
 def arc_inscription(t: Term) -> Any:
