@@ -28,11 +28,14 @@ from robot.pmac.motion import CoordinateSystem
 from robot.pmac.motor import Motor
 from robot.pmac.program import ProgramMemory
 from robot.pmac.servo import Plant
-from robot.pmac.variables import Variables
+from robot.pmac.variables import MIN_SERVO_PERIOD, Variables
 
-__all__ = ["Card", "Trace"]
+__all__ = ["Card", "Trace", "MAX_CYCLES_PER_CALL"]
 
 _I10_UNITS_PER_MS = 8388608.0
+
+#: the most servo cycles one :meth:`Card.advance` or :meth:`Card.tick` runs
+MAX_CYCLES_PER_CALL = 1_000_000
 
 
 class Trace(NamedTuple):
@@ -89,8 +92,8 @@ class Card:
         self.n_cs = coord_systems
         self.vars = Variables(motors, coord_systems)
         if servo_period is not None:
-            if not servo_period > 0:
-                raise PmacValueError(f"servo_period must be > 0 s, got {servo_period!r}")
+            if not MIN_SERVO_PERIOD <= servo_period < math.inf:
+                raise PmacValueError(f"servo_period must be >= {MIN_SERVO_PERIOD:g} s (and finite), got {servo_period!r}")
             self.vars.set("I", 10, servo_period * 1000.0 * _I10_UNITS_PER_MS)
         self.memory = ProgramMemory(memory)
         self.time = 0.0
@@ -120,6 +123,9 @@ class Card:
         for p in self._plants or []:
             p.velocity = 0.0
         old = self.motors
+        for mt in old.values():  # a plant driven to an impossible state restarts at 0
+            if not (math.isfinite(mt.plant.position) and math.isfinite(mt.plant.velocity)):
+                mt.plant.position = mt.plant.velocity = 0.0
         self._build()
         for n, mt in self.motors.items():
             mt.plant = old[n].plant
@@ -133,17 +139,27 @@ class Card:
         return self.vars.get("I", 10) / _I10_UNITS_PER_MS / 1000.0
 
     def tick(self, n: int = 1) -> None:
-        """Run ``n`` servo cycles."""
-        if n < 0:
-            raise PmacValueError(f"cannot run a negative number of cycles: {n!r}")
+        """Run ``n`` servo cycles (at most :data:`MAX_CYCLES_PER_CALL`)."""
+        if not 0 <= n <= MAX_CYCLES_PER_CALL:
+            raise PmacValueError(f"cannot run {n!r} servo cycles in one call; expected 0..{MAX_CYCLES_PER_CALL}")
         for _ in range(int(n)):
             self._cycle()
 
     def advance(self, seconds: float) -> int:
-        """Run the servo cycles that fit in ``seconds``; return how many."""
-        if not seconds >= 0:
+        """Run the servo cycles that fit in ``seconds``; return how many.
+
+        One call runs at most :data:`MAX_CYCLES_PER_CALL` cycles (about 7 minutes
+        of card time at the default I10): a longer span is refused rather than
+        left to run for hours; call ``advance`` in a loop for it.
+        """
+        if not 0 <= seconds < math.inf:
             raise PmacValueError(f"cannot advance by {seconds!r} s")
-        n = int(math.floor(seconds / self.servo_period + 1e-9))
+        n = math.floor(seconds / self.servo_period + 1e-9)
+        if n > MAX_CYCLES_PER_CALL:
+            raise PmacValueError(
+                f"advance({seconds!r}) is {n} servo cycles of {self.servo_period * 1e6:.2f} us; one call runs at "
+                f"most {MAX_CYCLES_PER_CALL} ({MAX_CYCLES_PER_CALL * self.servo_period:.1f} s)"
+            )
         self.tick(n)
         return n
 

@@ -43,12 +43,15 @@ import numpy as np
 
 from robot.pmac.card import Card
 from robot.pmac.errors import PmacCommandError
-from robot.pmac.expr import evaluate, parse_expression, parse_number
+from robot.pmac.expr import evaluate, finite, parse_expression, parse_index, parse_number
 from robot.pmac.motion import AxisDefinition, CoordinateSystem
 from robot.pmac.program import AXES, parse_program_line
 from robot.pmac.status import cs_status, motor_status
 
-__all__ = ["CommandPort", "format_value"]
+__all__ = ["CommandPort", "format_value", "MAX_POSITION"]
+
+#: the card's position registers hold +-2**47 counts (48 bits)
+MAX_POSITION = float(2**47)
 
 _NUM = r"(?:\d+\.?\d*|\.\d+)"
 _AXIS_DEF = re.compile(
@@ -199,7 +202,7 @@ class CommandPort:
         if not m.group(1):
             self._out.append(str(self.motor))
             return
-        n = int(m.group(1))
+        n = parse_index(m.group(1), m.group())
         if n not in self.card.motors:
             raise PmacCommandError(3, m.group(), f"no motor {n}; the card has 1..{self.card.n_motors}")
         self.motor = n
@@ -208,13 +211,13 @@ class CommandPort:
         if not m.group(1):
             self._out.append(str(self.cs))
             return
-        n = int(m.group(1))
+        n = parse_index(m.group(1), m.group())
         if n not in self.card.coord_systems:
             raise PmacCommandError(3, m.group(), f"no coordinate system {n}; 1..{self.card.n_cs}")
         self.cs = n
 
     def _axis_definition(self, m: re.Match[str], text: str) -> int:
-        n = int(m.group(1))
+        n = parse_index(m.group(1), m.group())
         if n not in self.card.motors:
             raise PmacCommandError(3, m.group(), f"no motor {n}")
         self.motor = n
@@ -233,9 +236,9 @@ class CommandPort:
         if d.group(3) is None:
             coeffs = np.zeros(len(AXES))
             for sign, num, axis in _AXIS_TERM.findall(d.group(1)):
-                value = float(num) if num else 1.0
+                value = finite(float(num), d.group(), "scale factor") if num else 1.0
                 coeffs[AXES.index(axis)] += -value if sign == "-" else value
-            offset = float(d.group(2)) if d.group(2) else 0.0
+            offset = finite(float(d.group(2)), d.group(), "offset") if d.group(2) else 0.0
             cs.definitions[n] = AxisDefinition(coeffs, offset)
         return d.end()
 
@@ -252,7 +255,7 @@ class CommandPort:
 
     # -- buffers ---------------------------------------------------------------------
     def _open_prog(self, m: re.Match[str], text: str) -> None:
-        n = int(m.group(1))
+        n = parse_index(m.group(1), m.group())
         for cs in self.card.coord_systems.values():
             if cs.running and cs.program_number == n:
                 raise PmacCommandError(1, m.group(), f"PROG {n} is running in &{cs.number}")
@@ -279,7 +282,7 @@ class CommandPort:
                 rot.clear()
 
     def _list(self, m: re.Match[str], text: str) -> None:
-        prog = self.card.memory.program(int(m.group(1)))
+        prog = self.card.memory.program(parse_index(m.group(1), m.group()))
         if prog is None:
             raise PmacCommandError(15, m.group(), f"no PROG {m.group(1)}")
         self._out.extend(s.text for s in prog)
@@ -287,7 +290,7 @@ class CommandPort:
     def _define_rot(self, m: re.Match[str], text: str) -> None:
         if self._cs.running and self._cs.program_number == 0:
             raise PmacCommandError(1, m.group(), f"&{self.cs} is running its rotary buffer")
-        self.card.memory.define_rotary(self.cs, int(m.group(1)), m.group())
+        self.card.memory.define_rotary(self.cs, parse_index(m.group(1), m.group()), m.group())
 
     def _delete_rot(self, m: re.Match[str], text: str) -> None:
         if self._cs.running and self._cs.program_number == 0:
@@ -310,8 +313,8 @@ class CommandPort:
         raise PmacCommandError(3, m.group(), "M-variable definitions are not modelled")
 
     def _variable(self, m: re.Match[str], text: str) -> int | None:
-        kind, first = m.group(1), int(m.group(2))
-        last = int(m.group(3)) if m.group(3) else first
+        kind, first = m.group(1), parse_index(m.group(2), m.group())
+        last = parse_index(m.group(3), m.group()) if m.group(3) else first
         if last < first:
             raise PmacCommandError(3, m.group(), f"range {first}..{last} is empty")
         if m.group(4):
@@ -382,6 +385,9 @@ class CommandPort:
         speed = mt.ivar(22) * 1000.0
         if speed <= 0:
             raise PmacCommandError(3, cmd, f"jog speed I{self.motor}22 is {mt.ivar(22)!r}")
+        if not abs(target) <= MAX_POSITION:
+            raise PmacCommandError(3, cmd, f"target {target - mt.origin:g} counts is outside the card's position "
+                                           f"range +-2**47 counts")
         mt.homing = None
         mt.jog_to(self.card.time, target, speed)
         return num[1] if num else m.end()
@@ -411,7 +417,7 @@ class CommandPort:
         cs = self._cs
         if cs.running:
             raise PmacCommandError(1, m.group(), f"&{cs.number} is running")
-        cs.program_number = int(m.group(1))
+        cs.program_number = parse_index(m.group(1), m.group())
         cs.pc = 0
 
     def _cs_command(self, m: re.Match[str], text: str) -> None:

@@ -59,7 +59,8 @@ class PmacCommandError(PmacError):
         self.detail = detail
         text = f"ERR{self.code:03d} {ERROR_MESSAGES.get(self.code, 'error')}"
         if command:
-            text += f": {command!r}"
+            shown = command if len(command) <= 60 else f"{command[:50]}...({len(command)} characters)"
+            text += f": {shown!r}"
         if detail:
             text += f" ({detail})"
         super().__init__(text)

@@ -265,7 +265,7 @@ class Motor:
         )
         fe = abs(ferr)
         self.warning_fe = warn > 0 and fe > warn
-        if limit > 0 and fe > limit:
+        if (limit > 0 and fe > limit) or not fe < math.inf:  # a command the servo cannot follow trips too
             self.kill()
             self.commanded = self._cmd_prev = cmd  # report the error that tripped
             self.fatal_fe = True

@@ -42,7 +42,7 @@ from collections import deque
 from dataclasses import dataclass
 
 from robot.pmac.errors import PmacCommandError, PmacValueError
-from robot.pmac.expr import Expr, parse_expression, parse_value
+from robot.pmac.expr import Expr, parse_expression, parse_index, parse_value
 
 __all__ = [
     "AXES",
@@ -135,7 +135,7 @@ def _parse_word(
     m = _ASSIGN.match(text, pos)
     if m:
         value, end = parse_expression(text, m.end())
-        return Statement("ASSIGN", (m.group(1), int(m.group(2)), value), text[pos:end]), end
+        return Statement("ASSIGN", (m.group(1), parse_index(m.group(2), m.group()), value), text[pos:end]), end
     c = text[pos]
     if c in AXES or c == "R" or _CENTRE.match(text, pos):
         value, end = parse_value(text, pos + 1)

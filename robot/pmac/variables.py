@@ -25,11 +25,17 @@ pointers to memory; ``Mn->`` definitions are not modelled).
 
 from __future__ import annotations
 
+import math
+
 from robot.pmac.errors import PmacCommandError
 
-__all__ = ["Variables", "MOTOR_ITEMS", "CS_ITEMS", "GLOBAL_ITEMS", "VARIABLE_COUNT"]
+__all__ = ["Variables", "MOTOR_ITEMS", "CS_ITEMS", "GLOBAL_ITEMS", "VARIABLE_COUNT", "MIN_SERVO_PERIOD", "MIN_I10"]
 
 VARIABLE_COUNT = 8192
+
+#: the shortest servo period the model runs (20 kHz), in seconds, and the I10 value for it
+MIN_SERVO_PERIOD = 50e-6
+MIN_I10 = MIN_SERVO_PERIOD * 1000.0 * 8388608.0
 
 #: Motor I-variable items ``Ixx``: (default, meaning and units).
 MOTOR_ITEMS: dict[int, tuple[float, str]] = {
@@ -112,10 +118,22 @@ class Variables:
         return self._store[kind].get(n, 0.0)
 
     def set(self, kind: str, n: int, value: float) -> None:
-        """Assign variable ``kind`` number ``n``."""
+        """Assign variable ``kind`` number ``n``; the value must be a finite number.
+
+        I10 (the servo interrupt time) must give a servo period of at least
+        :data:`MIN_SERVO_PERIOD` seconds: a shorter one would make every
+        ``advance`` run millions of simulated cycles.
+        """
         self._check(kind, n)
-        if kind == "I" and n == 10 and not value > 0:
-            raise PmacCommandError(3, f"I10={value}", "servo interrupt time must be > 0")
+        try:
+            value = float(value)
+        except (TypeError, ValueError, OverflowError):
+            raise PmacCommandError(3, f"{kind}{n}={value!r}", "expected a number") from None
+        if not math.isfinite(value):
+            raise PmacCommandError(3, f"{kind}{n}={value}", "the value is not a finite number")
+        if kind == "I" and n == 10 and not value >= MIN_I10:
+            raise PmacCommandError(3, f"I10={value:g}", f"servo interrupt time must be >= {MIN_I10:g} "
+                                                          f"({MIN_SERVO_PERIOD * 1e6:g} us)")
         self._store[kind][n] = float(value)
         if kind == "I":
             self.version += 1
