@@ -807,11 +807,42 @@ def _tokenize(text: str) -> list[_Tok]:
     return out
 
 
+#: the deepest formula parsed: checking recurses over the formula, so a bound keeps it from
+#: exhausting the stack (a chain ``a and b and ...`` of N operands is N deep)
+MAX_DEPTH = 100
+
+
+def _depth(root: Any) -> int:
+    """The nesting depth of a parsed formula (formulas, arc formulas and integer expressions), iteratively."""
+    best, stack = 0, [(root, 1)]
+    while stack:
+        node, d = stack.pop()
+        best = max(best, d)
+        parts: list[Any] = []
+        for name in ("left", "right", "arg", "sub", "via", "formula", "operand", "inner", "children_"):
+            v = getattr(node, name, None)
+            if v is not None and not isinstance(v, (str, int, float, tuple)):
+                parts.append(v)
+        children = getattr(node, "children", None)
+        if callable(children):
+            try:
+                parts.extend(children())
+            except TypeError:
+                pass
+        seen = set()
+        for p in parts:
+            if id(p) not in seen and p is not node:
+                seen.add(id(p))
+                stack.append((p, d + 1))
+    return best
+
+
 class _Parser:
     def __init__(self, text: str) -> None:
         self.text = text
         self.toks = _tokenize(text)
         self.i = 0
+        self.depth = 0
 
     # helpers
     @property
@@ -843,9 +874,25 @@ class _Parser:
         f = self.implication()
         if self.tok.kind != "end":
             raise self.error(f"unexpected {self.tok.show()} after a complete formula")
+        if _depth(f) > MAX_DEPTH:
+            raise CTLSyntaxError(f"the formula is nested deeper than {MAX_DEPTH} operators "
+                                 f"(a long chain of and/or counts as deep); split it", self.text, 1)
         return f
 
+    def nest(self, op: _Tok) -> None:
+        """One more level of nesting; the parser recurses on it, so it is bounded."""
+        self.depth = getattr(self, "depth", 0) + 1
+        if self.depth > MAX_DEPTH:
+            raise self.error(f"the formula is nested deeper than {MAX_DEPTH} levels here", op)
+
     def implication(self) -> Formula:
+        self.nest(self.tok)
+        try:
+            return self._implication()
+        finally:
+            self.depth -= 1
+
+    def _implication(self) -> Formula:
         left = self.disjunction()
         if self.at("->", "=>"):
             self.advance()
@@ -873,6 +920,13 @@ class _Parser:
         return self.unary()
 
     def unary(self) -> Formula:
+        self.nest(self.tok)
+        try:
+            return self._unary()
+        finally:
+            self.depth -= 1
+
+    def _unary(self) -> Formula:
         t = self.tok
         if self.at("not", "!", "~"):
             self.advance()
@@ -1085,6 +1139,13 @@ class _Parser:
         return f
 
     def arc_unary(self) -> ArcFormula:
+        self.nest(self.tok)
+        try:
+            return self._arc_unary()
+        finally:
+            self.depth -= 1
+
+    def _arc_unary(self) -> ArcFormula:
         t = self.tok
         if self.at("not", "!", "~"):
             self.advance()

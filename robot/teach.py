@@ -59,7 +59,7 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
+import stat
 from dataclasses import dataclass, field, replace as _dc_replace
 from pathlib import Path
 from typing import Any, Literal, Mapping, Protocol, Union
@@ -68,7 +68,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from robot.errors import TeachFileError
-from robot.trajectory import JOINT_PERIOD, JointTrajectory, concatenate, hold, lspb
+from robot._files import write_atomic
+from robot.trajectory import JOINT_PERIOD, JointTrajectory, concatenate, hold, lspb, move_time
 
 __all__ = [
     "TEACH_FORMAT",
@@ -98,11 +99,22 @@ class _Arm(Protocol):
 
 def _number(value: Any, where: str, what: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise TeachFileError(f"{where}: {what} = {value!r} ({type(value).__name__}), expected a number")
-    x = float(value)
+        raise TeachFileError(f"{where}: {what} = {_short(value)} ({type(value).__name__}), expected a number")
+    try:
+        x = float(value)
+    except OverflowError:  # an integer beyond a double's range
+        x = math.inf
     if not math.isfinite(x):
-        raise TeachFileError(f"{where}: {what} = {value!r}, expected a finite number")
+        raise TeachFileError(f"{where}: {what} = {_short(value)}, expected a finite number")
     return x
+
+
+def _short(value: Any) -> str:
+    """``repr(value)`` cut to 60 characters (a 400-digit number is named, not printed whole)."""
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) >= 10**50:
+        return f"an integer of {len(str(abs(value))) if abs(value) < 10**4000 else 'over 4000'} digits"
+    r = repr(value)
+    return r if len(r) <= 60 else r[:50] + f"...({len(r)} characters)"
 
 
 @dataclass(frozen=True)
@@ -380,20 +392,7 @@ def save(program: TeachProgram, path: str | os.PathLike[str], arm: _Arm | None =
     target = Path(path)
     validate(program, arm, source=str(target))
     text = json.dumps(program.to_dict(), indent=2, allow_nan=False) + "\n"
-    directory = target.parent if str(target.parent) else Path(".")
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=directory)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, target)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
+    write_atomic(target, text)  # keeps the file's mode and a symlink; no temp file left on SIGTERM
     return target
 
 
@@ -415,18 +414,52 @@ def load(path: str | os.PathLike[str], arm: _Arm | None = None) -> TeachProgram:
     robot.errors.TeachFileError: ...bad.json: version = 2 is not supported, expected 1
     """
     source = str(path)
+    text = _read_text(path, source)
     try:
-        text = Path(path).read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        raise TeachFileError(f"{source}: cannot read teach file ({e})") from e
-    try:
-        data = json.loads(text)
+        data = json.loads(text, parse_int=_json_int, parse_constant=_json_constant)
     except json.JSONDecodeError as e:
         raise TeachFileError(
             f"{source}: not valid JSON at line {e.lineno} column {e.colno}: {e.msg}"
         ) from e
+    except RecursionError:
+        raise TeachFileError(f"{source}: the JSON is nested too deeply for a teach file") from None
     program = TeachProgram.from_dict(data, source=source)
     return validate(program, arm, source=source)
+
+
+#: the largest teach file read (a program of 100 000 six-joint moves is about 10 MB)
+MAX_TEACH_BYTES = 64 * 1024 * 1024
+
+
+def _read_text(path: str | os.PathLike[str], source: str) -> str:
+    """The text of a regular file of at most :data:`MAX_TEACH_BYTES`; a device
+    (``/dev/zero``), a pipe or a folder -- also behind a symlink -- is refused, not read."""
+    try:
+        with open(path, "rb", buffering=0) as fh:
+            st = os.fstat(fh.fileno())
+            if not stat.S_ISREG(st.st_mode):
+                raise TeachFileError(f"{source}: not a regular file (a device, pipe or folder); expected a teach file")
+            data = fh.read(MAX_TEACH_BYTES + 1)
+    except TeachFileError:
+        raise
+    except OSError as e:
+        raise TeachFileError(f"{source}: cannot read teach file ({e.strerror or e})") from e
+    if len(data) > MAX_TEACH_BYTES:
+        raise TeachFileError(f"{source}: larger than {MAX_TEACH_BYTES} bytes; expected a teach file")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise TeachFileError(f"{source}: cannot read teach file ({e})") from e
+
+
+def _json_int(digits: str) -> Any:
+    """JSON integers: exact when they fit a teach file's needs, else a float (inf beyond range),
+    which the field checks name -- never Python's int-digit limit or an ``OverflowError``."""
+    return int(digits) if len(digits) <= 30 else float(digits)
+
+
+def _json_constant(name: str) -> float:
+    return float(name)  # NaN, Infinity: refused by the field checks with the field's name
 
 
 @dataclass(frozen=True)
@@ -466,6 +499,7 @@ def replay(
     method: Literal["paper", "sync"] = "paper",
     q_start: ArrayLike | None = None,
     gripper_time: float = 0.0,
+    max_samples: int = 2_000_000,
 ) -> Replay:
     """Plan the joint trajectory of a taught program.
 
@@ -489,7 +523,12 @@ def replay(
     q_start : array_like, optional
         Where the arm stands; by default at the first taught position.
     gripper_time : float
-        Seconds to wait after each gripper operation.
+        Seconds to wait after each gripper operation (finite, >= 0).
+    max_samples : int
+        The most samples of the whole trajectory (4.4 hours at 8 ms).  A
+        program that would need more -- a dwell of 10**9 s, a speed fraction
+        of 1e-300 -- raises :class:`TeachFileError` naming the step, before
+        anything is allocated.
 
     Examples
     --------
@@ -511,32 +550,54 @@ def replay(
         q = positions[0]
     else:
         raise TeachFileError("program has no move step and no q_start was given")
-    if not gripper_time >= 0:
-        raise TeachFileError(f"gripper_time = {gripper_time}, expected >= 0")
+    if isinstance(gripper_time, bool) or not isinstance(gripper_time, (int, float)) or not 0 <= gripper_time < math.inf:
+        raise TeachFileError(f"gripper_time = {gripper_time!r}, expected a finite number >= 0")
+    if isinstance(period, bool) or not isinstance(period, (int, float)) or not 0 < period < math.inf:
+        raise TeachFileError(f"period = {period!r}, expected a finite number > 0 s")
+    if isinstance(max_samples, bool) or not isinstance(max_samples, int) or max_samples < 1:
+        raise TeachFileError(f"max_samples = {max_samples!r}, expected an integer >= 1")
     vmax_arr = np.broadcast_to(np.asarray(vmax, dtype=float), (n,))
     parts: list[JointTrajectory] = [hold(q, 0.0, period)]
     events: list[TeachEvent] = []
     fraction = 1.0
     now = 0.0
 
+    samples = 1
+
+    def budget(i: int, seconds: float, what: str) -> int:
+        """The samples a part of *seconds* needs, refused before it is allocated if the
+        whole replay would then exceed *max_samples*."""
+        need = math.ceil(seconds / period - 1e-9) if 0 < seconds < math.inf else (0 if seconds == 0 else math.inf)
+        if samples + need > max_samples:
+            raise TeachFileError(
+                f"steps[{i}] ({what}): the replay would last {now + seconds:.6g} s, "
+                f"{samples + need} samples at period {period:g} s, more than max_samples={max_samples}"
+            )
+        return need
+
     def add(part: JointTrajectory) -> None:
-        nonlocal now, q
+        nonlocal now, q, samples
         parts.append(part)
         now += part.duration
+        samples += len(part) - 1
         q = part.q[-1]
 
     for i, step in enumerate(program.steps):
         if isinstance(step, Move):
-            add(lspb(q, step.q, vmax_arr * fraction, amax, period=period, method=method))
+            v = vmax_arr * fraction
+            budget(i, move_time(q, step.q, v, amax, method=method), "move")
+            add(lspb(q, step.q, v, amax, period=period, method=method))
             events.append(TeachEvent(now, i, "move", step.q))
         elif isinstance(step, Gripper):
             events.append(TeachEvent(now, i, "gripper", step.action))
             if gripper_time > 0:
+                budget(i, gripper_time, "gripper")
                 add(hold(q, gripper_time, period))
         elif isinstance(step, Speed):
             fraction = step.fraction
             events.append(TeachEvent(now, i, "speed", step.fraction))
         else:
             events.append(TeachEvent(now, i, "dwell", step.seconds))
+            budget(i, step.seconds, "dwell")
             add(hold(q, step.seconds, period))
     return Replay(concatenate(parts), tuple(events))

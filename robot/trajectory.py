@@ -44,6 +44,7 @@ __all__ = [
     "trapezoidal",
     "lspb",
     "jtraj",
+    "move_time",
     "concatenate",
     "hold",
 ]
@@ -260,9 +261,19 @@ def trapezoidal(
     return TrapezoidalProfile(distance, tf, tb, amax, amax * tb)
 
 
+#: the most samples one planned trajectory has (22 hours at 8 ms); more is an error, not a MemoryError
+MAX_SAMPLES = 10_000_000
+
+
 def _grid(duration: float, period: float) -> tuple[float, NDArray[np.float64]]:
     """Round ``duration`` up to whole periods; return it and the sample times."""
-    k = int(math.ceil(duration / period - 1e-9)) if duration > 0 else 0
+    if not math.isfinite(duration) or not 0 < period < math.inf:
+        raise TrajectoryError(f"duration {duration!r} s at period {period!r} s cannot be sampled; expected finite values")
+    k = math.ceil(duration / period - 1e-9) if duration > 0 else 0
+    if k + 1 > MAX_SAMPLES:
+        raise TrajectoryError(
+            f"a trajectory of {duration:.6g} s at period {period:g} s has {k + 1} samples, more than {MAX_SAMPLES}"
+        )
     return k * period, period * np.arange(k + 1)
 
 
@@ -335,6 +346,41 @@ def lspb(
     amax = _positive(amax, "amax", n)
     if not period > 0:
         raise TrajectoryError(f"period = {period} must be > 0 s")
+    dist, v_lim, a_lim, direction = _move_limits(q0, qf, vmax, amax, method)
+    tmin = trapezoidal(dist, v_lim, a_lim).duration
+    target = tmin if duration is None else max(float(duration), 0.0)
+    if duration is not None and target < tmin * (1.0 - 1e-9):
+        raise TrajectoryError(
+            f"duration = {target:.6g} s is shorter than the minimum time {tmin:.6g} s "
+            f"of the move from {q0.tolist()} to {qf.tolist()}"
+        )
+    tf, t = _grid(target, period)
+    profile = trapezoidal(dist, v_lim, a_lim, duration=tf)
+    s, sd, sdd = profile(t)
+    q = q0 + s[:, None] * direction
+    q[-1] = qf
+    return JointTrajectory(t, q, sd[:, None] * direction, sdd[:, None] * direction)
+
+
+def move_time(q0: ArrayLike, qf: ArrayLike, vmax: ArrayLike, amax: ArrayLike, *,
+              method: Literal["paper", "sync"] = "paper") -> float:
+    """The minimum duration of the :func:`lspb` move from *q0* to *qf*, in seconds,
+    computed without sampling it (to check a plan before allocating it).
+
+    >>> round(move_time([0.0], [1.0], vmax=1.0, amax=4.0), 3)
+    1.25
+    """
+    q0 = _vector(q0, "q0")
+    n = q0.shape[0]
+    dist, v_lim, a_lim, _ = _move_limits(q0, _vector(qf, "qf", n), _positive(vmax, "vmax", n),
+                                         _positive(amax, "amax", n), method)
+    return trapezoidal(dist, v_lim, a_lim).duration
+
+
+def _move_limits(q0: NDArray[np.float64], qf: NDArray[np.float64], vmax: NDArray[np.float64],
+                 amax: NDArray[np.float64], method: str) -> tuple[float, float, float, NDArray[np.float64]]:
+    """``(distance, speed limit, acceleration limit, direction)`` of the common time law."""
+    n = q0.shape[0]
     dq = qf - q0
     if method == "paper":
         dist = float(np.linalg.norm(dq))
@@ -351,19 +397,7 @@ def lspb(
         direction = dq
     else:
         raise TrajectoryError(f"method = {method!r}, expected 'paper' or 'sync'")
-    tmin = trapezoidal(dist, v_lim, a_lim).duration
-    target = tmin if duration is None else max(float(duration), 0.0)
-    if duration is not None and target < tmin * (1.0 - 1e-9):
-        raise TrajectoryError(
-            f"duration = {target:.6g} s is shorter than the minimum time {tmin:.6g} s "
-            f"of the move from {q0.tolist()} to {qf.tolist()}"
-        )
-    tf, t = _grid(target, period)
-    profile = trapezoidal(dist, v_lim, a_lim, duration=tf)
-    s, sd, sdd = profile(t)
-    q = q0 + s[:, None] * direction
-    q[-1] = qf
-    return JointTrajectory(t, q, sd[:, None] * direction, sdd[:, None] * direction)
+    return dist, v_lim, a_lim, direction
 
 
 def jtraj(
