@@ -499,7 +499,7 @@ def replay(
     method: Literal["paper", "sync"] = "paper",
     q_start: ArrayLike | None = None,
     gripper_time: float = 0.0,
-    max_samples: int = 2_000_000,
+    max_samples: int = 1_000_000,
 ) -> Replay:
     """Plan the joint trajectory of a taught program.
 
@@ -525,7 +525,7 @@ def replay(
     gripper_time : float
         Seconds to wait after each gripper operation (finite, >= 0).
     max_samples : int
-        The most samples of the whole trajectory (4.4 hours at 8 ms).  A
+        The most samples of the whole trajectory (2.2 hours at 8 ms).  A
         program that would need more -- a dwell of 10**9 s, a speed fraction
         of 1e-300 -- raises :class:`TeachFileError` naming the step, before
         anything is allocated.
