@@ -61,3 +61,15 @@ def test_large_bounds_stay_apart_in_the_text_report():
 def test_auto_backend_with_counts_beyond_64_bits():
     ss = state_space(_net(2**64 + 5), max_nodes=3)
     assert standard_report(ss).boundedness.integer["M'A 1"][0] == 2**64 + 5
+
+
+@pytest.mark.xfail(strict=True, reason="analysis/explore.py or analysis/compiled (engine owner): a node or arc "
+                                       "limit beyond int64 reaches the numba kernel (TypingError); clamp it to "
+                                       "2**62 or refuse it in check_limits")
+def test_limits_beyond_int64_are_no_limit():
+    from analysis.compiled import why_not
+
+    net = _net(5)
+    assert why_not(net) is None  # the compiled backend takes this net
+    ss = state_space(net, max_nodes=10**30, max_arcs=10**30)
+    assert ss.status == "Full" and ss.num_nodes == 6

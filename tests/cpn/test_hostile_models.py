@@ -195,3 +195,22 @@ def test_duplicate_net_declarations_are_refused():
     top.arc(a, t, var("p", PH))
     with pytest.raises(ModelError, match=r"'x' declared twice with different colour sets \(PH and INT\)"):
         cpn.Net(top, declarations=[var("x", PH), var("x", colours.INT)])
+
+
+def test_simulating_an_untimed_net_until_a_time_is_refused_not_a_hang():
+    from cpn.simulator import SimulationError, Simulator
+
+    top = cpn.Module("M")
+    a = top.place("A", PH, init=PH.all())
+    t = top.transition("T")
+    top.arc(a, t, var("p", PH))
+    top.arc(t, a, var("p", PH))
+    sim = Simulator(cpn.Net(top), seed=1)
+    with pytest.raises(SimulationError, match="untimed.*steps="):
+        sim.run(until=5)
+    assert sim.run(until=5, steps=10).steps == 10
+    for bad in (math.nan, "5", True):
+        with pytest.raises(SimulationError, match="until"):
+            sim.run(until=bad, steps=1)
+    with pytest.raises(SimulationError, match="seed"):
+        Simulator(cpn.Net(top), seed=-1)
