@@ -13,6 +13,7 @@ from __future__ import annotations
 import copy
 import xml.etree.ElementTree as ET
 from pathlib import Path
+from xml.sax.saxutils import escape, quoteattr
 
 import pytest
 from hypothesis import given
@@ -63,10 +64,38 @@ def _elements(root: ET.Element) -> list[tuple[ET.Element, ET.Element]]:
     return [(p, c) for p in root.iter() for c in p]
 
 
+def _plain(root: ET.Element) -> ET.Element:
+    """The tree with namespaces dropped from the tags (the reader ignores them)."""
+    for el in root.iter():
+        if isinstance(el.tag, str) and el.tag.startswith("{"):
+            el.tag = el.tag[el.tag.index("}") + 1:]
+    return root
+
+
+def _serialize(root: ET.Element) -> bytes:
+    """XML text of *root*, written iteratively (``ET.tostring`` recurses: 2000-deep pages would not print)."""
+    out: list[str] = []
+    stack: list[tuple[ET.Element, bool]] = [(root, False)]
+    while stack:
+        el, closing = stack.pop()
+        if closing:
+            out.append(f"</{el.tag}>")
+            if el.tail:
+                out.append(escape(el.tail))
+            continue
+        attrs = "".join(f" {k}={quoteattr(v)}" for k, v in el.attrib.items())
+        out.append(f"<{el.tag}{attrs}>")
+        if el.text:
+            out.append(escape(el.text))
+        stack.append((el, True))
+        stack.extend((c, False) for c in reversed(list(el)))
+    return "".join(out).encode("utf-8", "surrogatepass")
+
+
 @st.composite
 def mutated(draw: st.DrawFn) -> bytes:
     name = draw(st.sampled_from(sorted(MODELS)))
-    root = ET.fromstring(MODELS[name])
+    root = _plain(ET.fromstring(MODELS[name]))
     for _ in range(draw(st.integers(1, 4))):
         pairs = _elements(root)
         if not pairs:
@@ -103,9 +132,9 @@ def mutated(draw: st.DrawFn) -> bytes:
             target.append(el)
         else:
             for net in root.iter():
-                if net.tag.endswith("net"):
+                if net.tag == "net":
                     net.set("type", draw(HOSTILE))
-    return ET.tostring(root)
+    return _serialize(root)
 
 
 def _ns(tag: str) -> str:
