@@ -10,7 +10,6 @@ bounded exploration of what was read) ends quickly with a net or with a
 
 from __future__ import annotations
 
-import copy
 import xml.etree.ElementTree as ET
 from pathlib import Path
 from xml.sax.saxutils import escape, quoteattr
@@ -72,6 +71,24 @@ def _plain(root: ET.Element) -> ET.Element:
     return root
 
 
+def _copy(root: ET.Element) -> ET.Element:
+    """A deep copy made iteratively (``copy.deepcopy`` recurses)."""
+    def shallow(el: ET.Element) -> ET.Element:
+        c = ET.Element(el.tag, dict(el.attrib))
+        c.text, c.tail = el.text, el.tail
+        return c
+
+    top = shallow(root)
+    stack = [(root, top)]
+    while stack:
+        src, dst = stack.pop()
+        for child in src:
+            c = shallow(child)
+            dst.append(c)
+            stack.append((child, c))
+    return top
+
+
 def _serialize(root: ET.Element) -> bytes:
     """XML text of *root*, written iteratively (``ET.tostring`` recurses: 2000-deep pages would not print)."""
     out: list[str] = []
@@ -105,7 +122,7 @@ def mutated(draw: st.DrawFn) -> bytes:
         if op == "delete":
             parent.remove(el)
         elif op == "duplicate":
-            parent.append(copy.deepcopy(el))
+            parent.append(_copy(el))
         elif op == "attr":
             key = draw(st.sampled_from(sorted(el.attrib) or ["id"]) | st.sampled_from(
                 ["id", "ref", "source", "target", "value", "start", "end", "declaration", "refvariable", "type"]))
