@@ -26,9 +26,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from .loading import load_model, parse_params
+    from .files import check_output_path
+    from .loading import load_model, model_files, params_for
 
-    net = load_model(args.model, parse_params(args.param))
+    check_output_path(args.out, inputs=model_files(args.model), what="--out")
+    net = load_model(args.model, params_for(args.model, args.param))
     if args.format == "pnml":
         from cpn import pnml
 

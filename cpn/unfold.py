@@ -242,6 +242,8 @@ def unfold(net: Any, max_slots: int = MAX_SLOTS, max_transitions: int = MAX_TRAN
             j = index[p].get(v)
             if j is None:  # pragma: no cover - the net checks initial markings
                 raise _fail(net, f"initial token {v!r} of place {places[p].name} is outside its colour set")
+            if n >= _BIG:
+                raise _fail(net, f"place {places[p].name} starts with {n} tokens of {v!r} (2**62 or more)")
             initial[place_lo[p] + j] = n
 
     # -- transitions ------------------------------------------------------------
@@ -283,10 +285,17 @@ def unfold(net: Any, max_slots: int = MAX_SLOTS, max_transitions: int = MAX_TRAN
                 except CPNError as e:
                     raise _fail(net, f"enumerating the bindings of transition {t.name} raised: {e}") from None
             else:
-                try:
-                    ok = all(gd() for gd in decl.guard)
-                except Exception as e:  # noqa: BLE001 -- reported with the transition's name
-                    raise _fail(net, f"the guard of transition {t.name} raised {type(e).__name__}: {e}") from None
+                ok = True
+                for gd in decl.guard:  # in order, as the compiled enabling test does
+                    try:
+                        r = gd()
+                    except Exception as e:  # noqa: BLE001 -- reported with the transition's name
+                        raise _fail(net, f"the guard of transition {t.name} raised {type(e).__name__}: {e}") from None
+                    if not isinstance(r, (bool, np.bool_)):
+                        raise _fail(net, f"the guard of transition {t.name} returned {r!r}, not a bool")
+                    if not r:
+                        ok = False
+                        break
                 bindings = [()] if ok else []
             for values in bindings:
                 binding = dict(zip(t.variables, values))
@@ -305,20 +314,16 @@ def unfold(net: Any, max_slots: int = MAX_SLOTS, max_transitions: int = MAX_TRAN
                     raise _fail(net, f"an inscription of transition {t.name} raised {type(e).__name__}: {e} "
                                      f"for binding {net.format_binding(BindingElement(t, values))}") from None
                 pre: dict[int, int] = {}
-                possible = True
                 for p, dem in demand.items():
                     for v, n in dem.items():
                         if not n:
                             continue
                         j = index[p].get(v)
-                        if j is None:  # a token that cannot exist: never enabled
-                            possible = False
-                            break
+                        if j is None:  # the Python backend names this error when it tries the binding
+                            raise _fail(net, f"transition {t.name} would take token {v!r}, outside colour set "
+                                             f"{places[p].colour_set.name}, from place {places[p].name} for "
+                                             f"binding {net.format_binding(BindingElement(t, values))}")
                         pre[place_lo[p] + j] = n
-                    if not possible:
-                        break
-                if not possible:
-                    continue
                 delta: dict[int, int] = {}
                 for s, n in pre.items():
                     if slot_place[s] not in resets:

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
+from numba.cpython.unsafe.numbers import trailing_zeros
 
 # status codes of expand()
 DONE = 0          # the frontier is empty: the space is complete
@@ -96,13 +97,41 @@ def _unlink(states, nwords, table, r):
     table[i, nwords] = 0
 
 
+@njit(cache=True, inline="always")
+def _enabled(states, r, u, pre_ptr, pre_word, pre_m, pre_t, inh_ptr, inh_lo, inh_hi, inh_weight,
+             slot_word, slot_shift, slot_mask):
+    """Whether unfolded transition *u* is enabled in row *r* (demand and inhibitors)."""
+    for j in range(pre_ptr[u], pre_ptr[u + 1]):
+        if states[r, pre_word[j]] & pre_m[j] < pre_t[j]:  # field < demand, both in place
+            return False
+    for j in range(inh_ptr[u], inh_ptr[u + 1]):
+        tot = np.uint64(0)
+        for s in range(inh_lo[j], inh_hi[j]):
+            tot += (states[r, slot_word[s]] >> slot_shift[s]) & slot_mask[s]
+            if tot >= inh_weight[j]:  # before a sum could wrap: each field < 2**63
+                return False
+    return True
+
+
+@njit(cache=True)
+def enabled_bits(states, r, en, pre_ptr, pre_word, pre_m, pre_t, inh_ptr, inh_lo, inh_hi, inh_weight,
+                 slot_word, slot_shift, slot_mask):
+    """Set ``en[r]`` to the enabled unfolded transitions of row *r* (bit *u* of word *u* // 64)."""
+    for w in range(en.shape[1]):
+        en[r, w] = 0
+    for u in range(len(pre_ptr) - 1):
+        if _enabled(states, r, u, pre_ptr, pre_word, pre_m, pre_t, inh_ptr, inh_lo, inh_hi, inh_weight,
+                    slot_word, slot_shift, slot_mask):
+            en[r, u >> 6] |= np.uint64(1) << np.uint64(u & 63)
+
+
 @njit(cache=True)
 def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bid, rank, elems,
-           group_of, pre_ptr, pre_word, pre_shift, pre_mask, pre_count,
-           eff_ptr, eff_word, eff_shift, eff_mask, eff_delta, eff_slot,
+           group_of, pre_ptr, pre_word, pre_m, pre_t,
+           eff_ptr, eff_word, eff_add, eff_sub, eff_m, eff_slot,
            inh_ptr, inh_lo, inh_hi, inh_weight, rst_ptr, rst_lo, rst_hi,
            slot_word, slot_shift, slot_mask, trig_ptr, trig_u, always_u, use_triggers,
-           limit_nodes, limit_arcs, max_nodes_in_batch, info):
+           en, dep_ptr, dep_u, use_inc, limit_nodes, limit_arcs, max_nodes_in_batch, info):
     """Expand nodes from ``counts[0]`` (the next node, from 1) on.
 
     ``counts`` = [next node, states, arcs, elements]; ``out_start[k]`` is the
@@ -119,6 +148,12 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
     ascending) occur, in order of *u*.  A node's successors are built and
     hashed first and their table entries touched before any is looked up, so
     the memory reads overlap.
+
+    Demands and effects come in place: ``pre_m``/``pre_t`` are a field's mask
+    and its demand shifted to the field (so ``row & m < t`` is "too few
+    tokens" without a shift), ``eff_add``/``eff_sub`` the increase or decrease
+    shifted likewise, ``eff_m`` the field's mask; every increase fits its
+    field's mask (the driver widens first).
 
     Returns a status code; ``info[0]`` carries the slot of an overflow.
     """
@@ -149,7 +184,15 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
         cur = k - 1
         # -- the enabled unfolded transitions, in order ------------------------
         nc = 0
-        if use_triggers:
+        if use_inc:
+            # the enabled set is stored with the node: only its bits are candidates
+            for w in range(en.shape[1]):
+                bits = en[cur, w]
+                while bits:
+                    cand[nc] = (w << 6) + np.int64(trailing_zeros(bits))
+                    nc += 1
+                    bits &= bits - np.uint64(1)
+        elif use_triggers:
             for s in range(S):
                 if (states[cur, slot_word[s]] >> slot_shift[s]) & slot_mask[s]:
                     for i in range(trig_ptr[s], trig_ptr[s + 1]):
@@ -176,9 +219,14 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
             u = cand[i]
             if best >= 0 and group_of[u] != best:
                 break  # a worse priority group: the best one has enabled transitions
+            if use_inc:  # the bits are exact
+                best = group_of[u]
+                cand[ne] = u
+                ne += 1
+                continue
             ok = True
             for j in range(pre_ptr[u], pre_ptr[u + 1]):
-                if (states[cur, pre_word[j]] >> pre_shift[j]) & pre_mask[j] < pre_count[j]:
+                if states[cur, pre_word[j]] & pre_m[j] < pre_t[j]:  # field < demand, both in place
                     ok = False
                     break
             if not ok:
@@ -209,18 +257,16 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
                     states[r, slot_word[s]] &= ~(slot_mask[s] << slot_shift[s])
             for j in range(eff_ptr[u], eff_ptr[u + 1]):
                 w = eff_word[j]
-                sh = eff_shift[j]
-                d = eff_delta[j]
-                if d > 0:
-                    ud = np.uint64(d)
-                    m = eff_mask[j]
-                    if ud > m or (states[r, w] >> sh) & m > m - ud:
+                add = eff_add[j]
+                if add:
+                    m = eff_m[j]
+                    if states[r, w] & m > m - add:  # the field would pass its mask
                         info[0] = eff_slot[j]
                         stop = OVERFLOW
                         break
-                    states[r, w] += ud << sh
+                    states[r, w] += add
                 else:  # never below 0: the demand is there
-                    states[r, w] -= np.uint64(-d) << sh
+                    states[r, w] -= eff_sub[j]
             if stop:
                 break
             hs[i] = _hash_words(states[r], nwords) & tmask
@@ -265,6 +311,17 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
                 for w in range(nwords):
                     table[h, w] = states[r, w]
                 table[h, nwords] = r + 1
+                if use_inc:  # the parent's enabled set, re-checked where u changed the marking
+                    for w in range(en.shape[1]):
+                        en[r, w] = en[cur, w]
+                    for j in range(dep_ptr[u], dep_ptr[u + 1]):
+                        t = dep_u[j]
+                        bit = np.uint64(1) << np.uint64(t & 63)
+                        if _enabled(states, r, t, pre_ptr, pre_word, pre_m, pre_t, inh_ptr, inh_lo, inh_hi,
+                                    inh_weight, slot_word, slot_shift, slot_mask):
+                            en[r, t >> 6] |= bit
+                        else:
+                            en[r, t >> 6] &= ~bit
                 n_states += 1
                 dst = r + 1
                 parent_arc[dst] = n_arcs + 1

@@ -36,7 +36,7 @@ def test_params_and_limits(capsys):
                  "--format", "json"]) == 0
     d = json.loads(capsys.readouterr().out)
     assert (d["statistics"]["nodes"], d["statistics"]["arcs"]) == (26, 53)
-    assert main(["report", "models.classic.limit_protocol:net", "--max-nodes", "5", "--format", "json"]) == 0
+    assert main(["report", "models.classic.limit_protocol:net", "--max-nodes", "5", "--format", "json"]) == 3
     d = json.loads(capsys.readouterr().out)
     assert d["statistics"]["status"] == "Partial" and d["statistics"]["nodes"] <= 5
 
@@ -195,7 +195,7 @@ def test_timed_net_without_condense_says_so_before_exploring(capsys):
     assert main(["report", model, "--max-nodes", "30", "--format", "json", "--allow-partial"]) == 0
     err = capsys.readouterr().err
     assert "TimedProtocol is a timed net, explored without --condense" in err and "Use --condense" in err
-    assert main(["report", model, "--condense", "--max-nodes", "30", "--format", "json"]) == 0
+    assert main(["report", model, "--condense", "--max-nodes", "30", "--format", "json", "--allow-partial"]) == 0
     assert "explored without --condense" not in capsys.readouterr().err
     assert main(["report", MODEL, "--format", "json"]) == 0                           # untimed: no note
     assert "--condense" not in capsys.readouterr().err
