@@ -464,17 +464,20 @@ def robot_controller() -> list[tuple[str, str]]:
 # 02 — The robot controller: verification before coding
 
 The controller of the open-architecture robot is a hierarchical CPN (`models.controller`): one
-module per controller function — HMI, parameter setting, kinematics analysis, teach/replay,
-trajectory interpolation, safety check, the PComm32 communication link, and the PMAC card
-(motion buffer, servo loop, gripper PLC) — each a substitution transition of `Top`.  The real
-`robot` code (inverse kinematics, path interpolation, joint-limit and workspace checks, the PMAC
-program parser) runs inside the guards and code segments.
+module per controller function — HMI, system management (start-up, homing, modes, fault latch
+and recovery, shutdown), parameter setting, kinematics analysis, teach/replay, trajectory
+interpolation, safety check, the PComm32 communication link, and the PMAC card (motion buffer,
+servo loop, PLC with the gripper and the E-stop interlock, homing) — each a substitution
+transition of `Top`.  The real `robot` code (inverse kinematics, path interpolation, joint-limit
+and workspace checks, the PMAC program parser) runs inside the guards and code segments.
 
-The **verification configuration** is small on purpose: a SCARA arm, eight operator commands
-(including a jog that is unsafe from B, an unreachable point and a point below the table),
-coarse interpolation, a 2-segment PMAC buffer, at most one lost message, one emergency-stop press
-and one following-error fault.  Its full state space takes well under a second.  Every run of it
-ends (the state space is acyclic); section 4 adds a configuration with cycles.
+The **verification configuration** is small on purpose: a SCARA arm, twenty operator commands
+(start-up, a move before homing, homing, modes, a recovery, parameter settings — one beyond the
+hardware —, a jog that is unsafe from B, an unreachable point, a point below the table, a move in
+the wrong mode, teach and replay, shutdown), coarse interpolation, a 2-segment PMAC buffer, at
+most one lost message and one fault (an emergency-stop press or a following error).  Its full
+state space takes a second or two.  Every run of it ends (the state space is acyclic); section 4
+adds a configuration with cycles.
 """),
         code(SETUP),
         code("""
@@ -541,6 +544,12 @@ print(section(text, "Boundedness")[:2500], "...")
 | `buffer` | the PMAC buffer never holds more than its size |
 | `can_ack` / `acknowledged` | for every request `(c, k)`: while it is pending, *its own* response can still reach (`EF`) / reaches (`AF`) the host — *commands acknowledged* |
 | `can_answer` / `answered` | for every operator command `c`: while it is in progress, *its own* result can still reach / reaches the HMI |
+| `homed_motion` | no segment reaches the card while its axes are not homed — *no motion before homing* |
+| `mode_motion` | no move starts in an operating mode that does not allow it |
+| `fault_stop` | while the card is faulted (E-stop, following error) no segment is executed — *every fault ends in a safe stop* |
+| `fault_latched` | every fault of the card ends latched on the host |
+| `params_checked` | no parameter outside the card's own bounds reaches it — *no unvalidated parameter is used* |
+| `shutdown` | a finished run leaves the motors killed |
 
 The per-request properties quantify over the finite set of request ids
 (`properties.request_ids`), ASK-CTL style: `forall (c, k) in {...}: AG (...)`. Each instance is
@@ -565,8 +574,8 @@ print(net.format_state(ss.state(dead_markings(ss)[0])))
 
 `controller.net(fault="lost_ack")` removes the host's retransmission timeout: PComm32 waits for
 the card's answer, and when the link loses the request (or the answer) the host waits forever.
-Seven properties fail (all but `safe` and `buffer`); the counterexample is a shortest path to
-the deadlock.
+The liveness properties fail (and `fault_latched`, whose `AF` needs the run to go on); the
+counterexample is a shortest path to the deadlock.
 """),
         code("""
 faulty = controller.net(fault="lost_ack")
@@ -618,16 +627,21 @@ for t, kind in standard_report(lss).fairness.per_transition.items():
         md("""
 ## 5. The other seeded faults
 
-* `no_safety` — the safety check passes every plan (the E-stop still works): the jog from B
-  reaches the PMAC buffer, where the card's own check (restated soft limits) flags it;
+* `no_safety` — the safety check passes every plan: the jog from B reaches the PMAC buffer,
+  where the card's own check (restated soft limits) flags it;
 * `buffer_overflow` — the interpolator does not wait for free slots in the rotary buffer;
 * `naive_dedup` with `preset="early"` — premature timeouts duplicate requests, and a card that
-  only compares a request with its *last* one runs a late duplicate again.
+  only compares a request with its *last* one runs a late duplicate again;
+* `no_homing_check` — the system gate admits a move before homing;
+* `no_interlock` — the card's PLC flags an E-stop but neither flushes the buffer nor kills the
+  motors.
 
-Each breaks the property that guards against it.
+Each breaks the property that guards against it (`properties.FAULT_BREAKS` names one for every
+property; `docs/controller.md` lists them all).
 """),
         code("""
-for fault, kw in (("no_safety", {}), ("buffer_overflow", {}), ("naive_dedup", {"preset": "early"})):
+for fault, kw in (("no_safety", {}), ("buffer_overflow", {}), ("naive_dedup", {"preset": "early"}),
+                  ("no_homing_check", {}), ("no_interlock", {})):
     fnet = controller.net(fault=fault, **kw)
     s = state_space(fnet, progress=False)
     failing = {name: check(s, f) for name, f in fnet.properties.items()}

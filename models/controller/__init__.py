@@ -1,8 +1,9 @@
 """The open-architecture robot controller as a hierarchical timed CPN.
 
-Upper computer (HMI, parameter setting, kinematics analysis, teach/replay,
-trajectory planning and interpolation, safety check) and lower computer (the
-PMAC card: motion program buffer, servo loop, gripper PLC), linked by
+Upper computer (HMI, system management, parameter setting, kinematics
+analysis, teach/replay, trajectory planning and interpolation, safety check)
+and lower computer (the PMAC card: motion program buffer, servo loop, PLC
+with the gripper and the E-stop interlock, homing), linked by
 PComm32 (the communication module).  One module per file, each a
 substitution transition of ``Top`` (:mod:`.top`); the real ``robot`` code
 (IK, path interpolation, LSPB, joint-limit and workspace checks, the PMAC
@@ -14,8 +15,8 @@ program parser) runs in the guards and inscriptions through a cached
 number of messages (:data:`~.config.LOSSY`, a state space with cycles);
 ``net(preset="early")`` adds premature timeouts (:data:`~.config.EARLY`);
 ``net(timed=True)`` is the timed configuration (:data:`~.config.TIMED`);
-``net(fault="lost_ack" | "no_safety" | "buffer_overflow" | "naive_dedup")``
-a seeded-fault variant.  Every parameter is a keyword with a default, so the CLI can set
+``net(fault=...)`` a seeded-fault variant (:data:`~.config.FAULTS`; the
+property each breaks: :data:`~.properties.FAULT_BREAKS`).  Every parameter is a keyword with a default, so the CLI can set
 it::
 
     cpn report models.controller:net --format html --out report.html
@@ -27,7 +28,7 @@ configuration (``cpn.Net(properties=...)``), which ``cpn report`` checks.
 
 >>> n = net()
 >>> n.name, len(n.transitions), n.place("PMAC'Buffer 1").name
-('RobotController', 40, "PMAC'Buffer 1")
+('RobotController', 57, "PMAC'Buffer 1")
 """
 
 from __future__ import annotations

@@ -9,9 +9,16 @@ ARG        list of int                                  command argument (point,
 POSE       list of real                                 joint pose, deg / mm, rounded 0.01
 QLIST      list of POSE                                 joint targets (jog, replay: the file)
 CMD        CID * KIND * ARG                             an operator command
-GOAL       CID * KIND * POSE * ARG * QLIST              a move: from-pose, targets (the plan
-                                                        key of the interpolator; the speed
+GOAL       CID * KIND * POSE * ARG * QLIST * POSE       a move: from-pose, targets and the
+                                                        planning settings ``(vmax, amax,
+                                                        tool, fx, fy, fz)`` (the plan key
+                                                        of the interpolator; the speed
                                                         override is the card's business)
+SETUP      INT * REAL * REAL * REAL * POSE * QLIST      the host's validated settings:
+                                                        override %, vmax, amax, tool length,
+                                                        user frame ``(x, y, z)``, soft limits
+                                                        ``((lo, hi), ...)`` (token units)
+MODE       enum of :data:`~.config.MODES`               operating mode
 MOTION     GOAL * INT                                   a move being streamed: next segment
 RESULT     CID * STRING                                 a command's outcome ("done", "unsafe
                                                         ...", "unreachable", "estop", "fault")
@@ -22,7 +29,8 @@ RID        CID * INT                                    a request id ``(cid, k)`
                                                         host is waiting for
 RESP       CID * INT * STRING                           a PMAC response: "ok", "done", "fault"
 LAST       CID * INT * STRING                           the PMAC's last request and reply
-VARS       INT * INT                                    PMAC variables: override %, M1
+VARS       INT * INT * REAL                             PMAC variables: override %, M1, tool
+                                                        length P101 (mm)
 =========  ===========================================  =====================================
 
 In the timed net every colour set is timed (untimed tokens would also do,
@@ -41,7 +49,7 @@ from typing import NamedTuple
 from cpn import colours
 from cpn.colours import ColourSet
 
-from .config import KINDS
+from .config import KINDS, MODES
 
 __all__ = ["ColourSets", "colour_sets"]
 
@@ -67,6 +75,9 @@ class ColourSets(NamedTuple):
     RESP: ColourSet
     LAST: ColourSet
     VARS: ColourSet
+    SETUP: ColourSet
+    MODE: ColourSet
+    STRING: ColourSet
 
 
 @functools.lru_cache(maxsize=2)
@@ -84,13 +95,16 @@ def colour_sets(timed: bool = False) -> ColourSets:
     QLIST = colours.list_of("QLIST", POSE, timed=t)
     CMD = colours.product("CMD", CID, KIND, ARG, timed=t)
     SCRIPT = colours.list_of("SCRIPT", CMD, timed=t)
-    GOAL = colours.product("GOAL", CID, KIND, POSE, ARG, QLIST, timed=t)
+    GOAL = colours.product("GOAL", CID, KIND, POSE, ARG, QLIST, POSE, timed=t)
     MOTION = colours.product("MOTION", GOAL, INT, timed=t)
     RESULT = colours.product("RESULT", CID, STRING, timed=t)
     REQ = colours.product("REQ", CID, INT, STRING, timed=t)
     RID = colours.product("RID", CID, INT, timed=t)
     RESP = colours.product("RESP", CID, INT, STRING, timed=t)
     LAST = colours.product("LAST", CID, INT, STRING, timed=t)
-    VARS = colours.product("VARS", INT, INT, timed=t)
+    VARS = colours.product("VARS", INT, INT, colours.REAL, timed=t)
+    SETUP = colours.product("SETUP", colours.INT, colours.REAL, colours.REAL, colours.REAL, POSE, QLIST,
+                            timed=t)
+    MODE = colours.enum("MODE", *MODES, timed=t)
     return ColourSets(UNIT, BOOL, INT, CID, KIND, ARG, POSE, QLIST, CMD, SCRIPT, GOAL, MOTION,
-                      RESULT, REQ, RID, RESP, LAST, VARS)
+                      RESULT, REQ, RID, RESP, LAST, VARS, SETUP, MODE, STRING)

@@ -3,21 +3,24 @@
 Two presets:
 
 * :data:`VERIFY` -- the *verification configuration*: untimed, a SCARA arm
-  (``robot.arms.scara()``, the cheapest IK), a script of eight operator
-  commands, coarse interpolation (``step_mm=60``: a taught move is a few
-  segments), a PMAC rotary buffer of 2 segments, at most one lost message,
-  one emergency-stop press and one following-error fault.  Its state space is
-  small enough for the default test suite.  It is **acyclic**: every run
+  (``robot.arms.scara()``, the cheapest IK), a script of twenty operator
+  commands (:data:`VERIFY_SCRIPT`: start-up, homing, modes, recovery,
+  parameters, moves, shutdown), coarse interpolation (``step_mm=60``: a
+  taught move is a few segments), a PMAC rotary buffer of 2 segments, at most
+  one lost message and one fault: an emergency-stop press during command 6 or
+  16 (``estop_window``) *or* a following error (``shared_faults``: one
+  ``Fault Budget`` token).  Its state space is small enough for the default
+  test suite.  It is **acyclic**: every run
   ends, so ``AF p`` only says "every dead marking satisfies ``p``".
 * :data:`LOSSY` -- the verification configuration with ``max_losses=None``:
   the link may lose any number of messages (no budget) and the host
   retransmits on timeout.  Its state space has **cycles** (lose,
   retransmit, lose, ...), so the meaningful liveness properties are the
   home-style ``AG EF`` ones; ``AF`` fails without a fairness assumption.
-* :data:`EARLY` -- the verification configuration with ``early_timeout=True``:
-  the host's timer may also fire while the request or its response is merely
-  late (at most ``retransmits`` times), so late duplicates reach the card and
-  the host; one real loss, no E-stop, no following error.
+* :data:`EARLY` -- ``early_timeout=True`` on a shorter script
+  (:data:`EARLY_SCRIPT`): the host's timer may fire while the request or its
+  response is merely late (at most ``retransmits`` times), so late duplicates
+  reach the card and the host; no real loss, no E-stop, no following error.
 * :data:`TIMED` -- the *timed configuration*: the paper's interpolation
   (8 mm / 35 ms Cartesian, 8 ms joint space), link latency and PMAC servo
   period, a longer buffer; no faults.  For simulation, not for full
@@ -30,7 +33,13 @@ Operator commands are ``(kind, arg)`` with ``arg`` a tuple of ints:
 =========  ==================  ===========================================
 kind       arg                 meaning
 =========  ==================  ===========================================
+power      ``()``              start-up: close the servo loops (``#1$..``)
+home       ``()``              home every axis (``#1HM..``)
+mode       ``(m,)``            operating mode ``MODES[m]`` (auto, teach, ...)
+reset      ``()``              fault recovery: clear the latch and the card
+shutdown   ``()``              kill the motors (``#1K..``), power off
 param      ``(speed %,)``      speed override (PMAC ``%`` online command)
+set        ``(p, values..)``   parameter ``PARAMETERS[p]`` (validated first)
 line       ``(point,)``        straight line to taught point ``point``
 arc        ``(via, end)``      arc from the current pose through ``via``
 joint      ``(point,)``        joint-space move to taught point
@@ -39,6 +48,9 @@ teach      ``()``              record the current pose in the teach file
 replay     ``()``              replay the teach file (joint space)
 grip       ``(0|1,)``          open / close the gripper (PMAC PLC, ``M1``)
 =========  ==================  ===========================================
+
+Which kinds each mode allows is :data:`MODE_ALLOWS` (system commands,
+``param``, ``set`` and ``grip`` are allowed in every mode once powered).
 
 >>> VERIFY.buffer_size, TIMED.step_mm, TIMED.cart_period_us
 (2, 8.0, 35000)
@@ -53,14 +65,45 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
-__all__ = ["Config", "POINTS", "HOME_Q", "VERIFY_SCRIPT", "TIMED_SCRIPT", "VERIFY", "LOSSY", "EARLY", "TIMED", "FAULTS",
-           "KINDS", "PRESETS"]
+__all__ = ["Config", "POINTS", "HOME_Q", "VERIFY_SCRIPT", "EARLY_SCRIPT", "TIMED_SCRIPT", "VERIFY", "LOSSY", "EARLY", "TIMED", "FAULTS",
+           "KINDS", "PRESETS", "SYSTEM_KINDS", "MOTION_KINDS", "MODES", "MODE_ALLOWS", "PARAMETERS", "allowed"]
 
 #: Command kinds understood by the HMI.
-KINDS = ("param", "line", "arc", "joint", "jog", "teach", "replay", "grip")
+KINDS = ("param", "line", "arc", "joint", "jog", "teach", "replay", "grip",
+         "power", "home", "mode", "reset", "shutdown", "set")
+
+#: System-management commands (handled by the System module itself).
+SYSTEM_KINDS = ("power", "home", "mode", "reset", "shutdown")
+
+#: Commands that move the arm (need power, homing, no latched fault and the right mode).
+MOTION_KINDS = ("line", "arc", "joint", "jog", "replay")
+
+#: Operating modes; ``mode (m,)`` selects ``MODES[m]``.  ``none`` after power-up.
+MODES = ("none", "auto", "teach", "jog", "replay")
+AUTO, TEACH, JOG, REPLAY = 1, 2, 3, 4
+
+#: The command kinds each mode allows besides the ones every mode allows
+#: (:data:`SYSTEM_KINDS`, ``param``, ``set``, ``grip``).
+MODE_ALLOWS: dict[str, tuple[str, ...]] = {
+    "none": (),
+    "auto": ("line", "arc", "joint"),
+    "teach": ("jog", "teach"),
+    "jog": ("jog",),
+    "replay": ("replay",),
+}
+
+#: Parameters of ``set (p, values...)``: ``PARAMETERS[p]``.
+#: ``vmax`` / ``amax`` (deg/s, deg/s^2; mm for prismatic joints): the joint-space
+#: planner's limits (card: Ixx16 / Ixx17); ``limit (j, lo, hi)``: soft limits of
+#: joint ``j`` (Ixx13 / Ixx14); ``tool (z,)``: tool length along the tool z axis,
+#: mm (P101); ``frame (x, y, z)``: user coordinate system offset, mm (P111..113).
+PARAMETERS = ("override", "vmax", "amax", "limit", "tool", "frame")
+VMAX, AMAX, LIMIT, TOOL, FRAME = 1, 2, 3, 4, 5
 
 #: Seeded faults (``None`` is the correct design).
-FAULTS = (None, "lost_ack", "no_safety", "buffer_overflow", "naive_dedup")
+FAULTS = (None, "lost_ack", "no_safety", "buffer_overflow", "naive_dedup",
+          "no_homing_check", "no_mode_check", "no_interlock", "no_fault_latch", "no_param_check",
+          "no_kill")
 
 #: Taught Cartesian points for the SCARA, ``(x, y, z)`` in mm, tool pointing
 #: down (roll = pi).  Index 3 is out of reach (r = 700 > 600), index 4 is
@@ -78,27 +121,63 @@ HOME_Q: tuple[float, ...] = (-15.77, 75.83, 87.0, 60.07)
 
 #: The operator's commands of the verification configuration.
 VERIFY_SCRIPT: tuple[tuple[str, tuple[int, ...]], ...] = (
-    ("param", (80,)),        # speed override 80 %
-    ("line", (1,)),          # A -> B, straight line
-    ("teach", ()),           # record B
-    ("jog", (0, 60)),        # joint 1 by +60 deg: from B (4.63) beyond +-50 -> unsafe;
-                             # from HOME (-15.77, after a fault on command 2) 44.23: safe
-    ("line", (3,)),          # out of reach -> kinematics rejects
-    ("line", (4,)),          # below the table -> workspace violation
-    ("replay", ()),          # back to B (joint space)
-    ("grip", (1,)),          # close the gripper
+    ("power", ()),           # 1  start-up: close the servo loops
+    ("mode", (AUTO,)),       # 2  automatic mode
+    ("line", (1,)),          # 3  refused: not homed
+    ("home", ()),            # 4  home every axis
+    ("param", (80,)),        # 5  speed override 80 %
+    ("line", (1,)),          # 6  A -> B, straight line (may end in a following error or an E-stop)
+    ("reset", ()),           # 7  fault recovery (nothing to do without a fault)
+    ("home", ()),            # 8  home again (needed after an E-stop)
+    ("set", (VMAX, 60)),     # 9  joint speed limit 60 deg/s: valid, used by the replay
+    ("set", (AMAX, 5000)),   # 10 5000 deg/s^2: beyond the hardware, rejected by Safety
+    ("line", (3,)),          # 11 out of reach -> kinematics rejects
+    ("line", (4,)),          # 12 below the table -> workspace violation
+    ("mode", (TEACH,)),      # 13 teach mode
+    ("line", (0,)),          # 14 refused: teach mode does not allow a line
+    ("teach", ()),           # 15 record B
+    ("jog", (0, 60)),        # 16 joint 1 by +60 deg: from B (4.63) beyond +-50 -> unsafe;
+                             #    from HOME (-15.77, after a fault on command 6) 44.23: safe
+    ("mode", (REPLAY,)),     # 17 replay mode
+    ("replay", ()),          # 18 back to B (joint space)
+    ("grip", (1,)),          # 19 close the gripper
+    ("shutdown", ()),        # 20 kill the motors, power off
+)
+
+#: The operator's commands of the premature-timeout configuration (:data:`EARLY`):
+#: the verification script without the refusals, resets and parameter limits.
+EARLY_SCRIPT: tuple[tuple[str, tuple[int, ...]], ...] = (
+    ("power", ()), ("home", ()), ("mode", (AUTO,)), ("param", (80,)), ("line", (1,)),
+    ("mode", (TEACH,)), ("teach", ()), ("jog", (0, 60)), ("mode", (REPLAY,)), ("replay", ()),
+    ("shutdown", ()),
 )
 
 #: The operator's commands of the timed configuration: a working cycle.
 TIMED_SCRIPT: tuple[tuple[str, tuple[int, ...]], ...] = (
+    ("power", ()),
+    ("home", ()),
+    ("mode", (AUTO,)),
     ("param", (100,)),
     ("arc", (1, 2)),         # A -> B -> C along the arc through the three points
     ("teach", ()),           # record C
     ("line", (0,)),          # C -> A, straight line
     ("joint", (1,)),         # A -> B in joint space
     ("grip", (1,)),
+    ("mode", (REPLAY,)),
     ("replay", ()),          # back to C
+    ("shutdown", ()),
 )
+
+
+def allowed(mode: str, kind: str) -> bool:
+    """Whether operating mode ``mode`` allows a command of ``kind`` (powered and homed).
+
+    >>> allowed("auto", "line"), allowed("auto", "jog"), allowed("teach", "grip")
+    (True, False, True)
+    """
+    if kind in MOTION_KINDS or kind == "teach":
+        return kind in MODE_ALLOWS.get(mode, ())
+    return True
 
 
 @dataclass(frozen=True)
@@ -118,6 +197,9 @@ class Config:
     early_timeout: bool = False      #: the host's timer may fire while a reply is merely late
     retransmits: int = 1             #: premature timeouts allowed in a run (early_timeout)
     estop: bool = True               #: the operator may press the emergency stop once
+    estop_window: tuple[int, ...] | None = None  #: commands during which it may be pressed (None: any time)
+    shared_faults: bool = False      #: one fault per run: the E-stop press and the following error
+                                     #: share one budget token (fusion set ``Fault Budget``)
     following_error: bool = True     #: the PMAC may raise one following-error fault
     z_min: float = 200.0             #: workspace: table height
     fault: str | None = None         #: seeded design fault, one of FAULTS
@@ -129,6 +211,10 @@ class Config:
     timeout_us: int = 20_000         #: host retransmission timeout (timed net)
     vmax_deg: float = 90.0           #: joint speed limit for joint-space moves (deg/s, mm/s)
     amax_deg: float = 400.0          #: joint acceleration limit
+    vmax_hw_deg: float = 180.0       #: hardware joint speed limit (what ``set vmax`` may not exceed)
+    amax_hw_deg: float = 1000.0      #: hardware joint acceleration limit (``set amax``)
+    tool_max_mm: float = 150.0       #: longest tool ``set tool`` accepts
+    frame_max_mm: float = 100.0      #: largest user-frame offset ``set frame`` accepts
 
     def __post_init__(self) -> None:
         if self.fault not in FAULTS:
@@ -152,15 +238,17 @@ class Config:
         return dataclasses.replace(self, **changes)
 
 
-#: The verification configuration (untimed, finite, faults off).
-VERIFY = Config()
+#: The verification configuration (untimed, finite, faults off): one fault in a
+#: run (an E-stop press during command 6 or 16, or a following error).
+VERIFY = Config(shared_faults=True, estop_window=(6, 16))
 
 #: Unbounded losses with retransmission: a state space with cycles.
 LOSSY = VERIFY.replace(max_losses=None)
 
-#: Premature timeouts: one retransmission while the reply is merely late, on
-#: top of one real loss (no E-stop or following error, to keep it small).
-EARLY = VERIFY.replace(early_timeout=True, estop=False, following_error=False)
+#: Premature timeouts: one retransmission while the reply is merely late (no
+#: real loss, no E-stop or following error, a shorter script: to keep it small).
+EARLY = VERIFY.replace(early_timeout=True, estop=False, following_error=False, max_losses=0,
+                       script=EARLY_SCRIPT)
 
 #: The presets by name (``net(preset=...)``, ``--param preset=lossy``).
 PRESETS = {"verify": VERIFY, "lossy": LOSSY, "early": EARLY}

@@ -16,8 +16,12 @@ theta4)``).
 (4.63, 79.93, 137.0, 84.56)
 >>> ctx.ik_point(3, VERIFY.home_q) is None            # out of reach
 True
+>>> ctx.ik_point(1, VERIFY.home_q, (90.0, 400.0, 50.0, 0.0, 0.0, 0.0))   # a 50 mm tool: d3 50 mm shorter
+(4.63, 79.93, 87.0, 84.56)
 >>> ctx.check((70.0, 10.0, 100.0, 0.0))
 'joint limit: scara joint 1 = 70 deg is outside its range [-50, 50] deg'
+>>> ctx.check((40.0, 10.0, 100.0, 0.0), ((-30.0, 30.0), (-88.0, 88.0), (0.0, 210.0), (-360.0, 360.0)))
+'joint limit: scara joint 1 = 40 deg is outside its soft limits [-30, 30] deg'
 >>> ctx.pmac_line((4.63, 79.93, 137.0, 84.56))
 'X4.63Y79.93Z137A84.56'
 >>> ctx.parse_line('TM35X4.63Y79.93Z137A84.56'), ctx.move_time_us('TM35X4.63Y79.93Z137A84.56')
@@ -34,6 +38,7 @@ import numpy as np
 
 from robot.arms import scara
 from robot.kinematics import xyzrpy_to_pose
+from robot.transforms import transl
 from robot.errors import RobotError
 from robot.jointpath import cartesian_to_joint
 from robot.path import arc_path, line_path
@@ -42,13 +47,17 @@ from robot.trajectory import lspb
 
 from .config import Config
 
-__all__ = ["RobotContext", "Segment", "AXES"]
+__all__ = ["RobotContext", "Segment", "AXES", "NO_SETTINGS"]
 
 #: PMAC axis letters of the joints, in order.
 AXES = ("X", "Y", "Z", "A", "B", "C")
 
 #: One interpolation segment: joint target (rounded) and duration in microseconds.
 Segment = tuple[tuple[float, ...], int]
+
+#: Planning settings ``(vmax, amax, tool, fx, fy, fz)`` meaning "the configuration's own"
+#: (``()``: the config's ``vmax_deg`` / ``amax_deg``, no tool, no user frame).
+NO_SETTINGS: tuple[float, ...] = ()
 
 
 def _round(q: "np.ndarray | tuple[float, ...]") -> tuple[float, ...]:
@@ -62,6 +71,7 @@ class RobotContext:
         self.config = config
         self.arm = scara()
         self.revolute = np.array([bool(r) for r in self.arm.revolute])
+        self.arm_for = functools.lru_cache(maxsize=None)(self._arm_for)
         self.ik_point = functools.lru_cache(maxsize=None)(self._ik_point)
         self.plan = functools.lru_cache(maxsize=None)(self._plan)
         self.check = functools.lru_cache(maxsize=None)(self._check)
@@ -80,25 +90,46 @@ class RobotContext:
         q = np.asarray(q, float)
         return _round(np.where(self.revolute, np.degrees(q), q))
 
-    def point_pose(self, i: int) -> np.ndarray:
-        """Pose of taught point ``i``: its position, tool pointing down."""
+    def point_pose(self, i: int, frame: tuple[float, ...] = (0.0, 0.0, 0.0)) -> np.ndarray:
+        """Pose of taught point ``i`` in the user frame offset by ``frame``: tool pointing down."""
         x, y, z = self.config.points[i]
-        return xyzrpy_to_pose([x, y, z, math.pi, 0.0, 0.0])
+        fx, fy, fz = frame
+        return xyzrpy_to_pose([x + fx, y + fy, z + fz, math.pi, 0.0, 0.0])
+
+    def _arm_for(self, tool: float) -> "object":
+        """The arm with a tool of length ``tool`` mm along its tool z axis."""
+        return self.arm if not tool else self.arm.replace(tool=transl(0.0, 0.0, float(tool)))
+
+    def limits(self, settings: tuple[float, ...]) -> tuple[float, float, float, float]:
+        """``(vmax, amax, tool, ...)`` of planning settings (the config's when empty)."""
+        return tuple(settings) if settings else (self.config.vmax_deg, self.config.amax_deg, 0.0,
+                                                 0.0, 0.0, 0.0)
 
     # -- kinematics analysis ------------------------------------------------
-    def _ik_point(self, i: int, q_near: tuple[float, ...]) -> Optional[tuple[float, ...]]:
-        """IK of taught point ``i`` nearest ``q_near``; ``None`` if out of reach."""
+    def _ik_point(self, i: int, q_near: tuple[float, ...],
+                  settings: tuple[float, ...] = NO_SETTINGS) -> Optional[tuple[float, ...]]:
+        """IK of taught point ``i`` nearest ``q_near``; ``None`` if out of reach.
+
+        ``settings`` (planning settings) give the tool length and the user frame.
+        """
         if not 0 <= i < len(self.config.points):
             return None
+        _, _, tool, fx, fy, fz = self.limits(settings)
         try:
-            return self.to_token(self.arm.ikine(self.point_pose(i), q0=self.to_model(q_near)))
+            arm = self.arm_for(tool)
+            return self.to_token(arm.ikine(self.point_pose(i, (fx, fy, fz)), q0=self.to_model(q_near)))
         except RobotError:
             return None
 
     # -- trajectory planning and interpolation --------------------------------
     def _plan(self, kind: str, q_from: tuple[float, ...], arg: tuple[int, ...],
-              qlist: tuple[tuple[float, ...], ...]) -> Optional[tuple[Segment, ...]]:
+              qlist: tuple[tuple[float, ...], ...],
+              settings: tuple[float, ...] = NO_SETTINGS) -> Optional[tuple[Segment, ...]]:
         """The segments of a move, or ``None`` when a node has no IK solution.
+
+        ``settings`` are the host's validated planning settings ``(vmax, amax,
+        tool, fx, fy, fz)`` (the goal's last component): the joint-space
+        limits, the tool length and the user frame.
 
         ``line``/``arc``: :func:`robot.path.line_path` / :func:`~robot.path.arc_path`
         at ``step_mm`` and the Cartesian period (nominal speed ``step / period``),
@@ -109,17 +140,20 @@ class RobotContext:
         speed override is applied by the card (``PMAC'Execute``), not here.
         """
         c = self.config
+        vmax, amax, tool, fx, fy, fz = self.limits(settings)
+        frame = (fx, fy, fz)
+        arm = self.arm_for(tool)
         period = c.cart_period_us / 1e6
         q0 = self.to_model(q_from)
         try:
             if kind in ("line", "arc"):
-                T0 = self.arm.fkine(q0)
+                T0 = arm.fkine(q0)
                 if kind == "line":
-                    path = line_path(T0, self.point_pose(arg[0]), step=c.step_mm, period=period)
+                    path = line_path(T0, self.point_pose(arg[0], frame), step=c.step_mm, period=period)
                 else:
-                    path = arc_path(T0, self.point_pose(arg[0]), self.point_pose(arg[1]),
+                    path = arc_path(T0, self.point_pose(arg[0], frame), self.point_pose(arg[1], frame),
                                     step=c.step_mm, period=period)
-                jp = cartesian_to_joint(self.arm, path, q0=q0)
+                jp = cartesian_to_joint(arm, path, q0=q0)
                 return tuple((self.to_token(q), max(1, int(round(dt * 1e6))))
                              for q, dt in zip(jp.q[1:], path.segment_times))
             segs: list[Segment] = []
@@ -127,7 +161,7 @@ class RobotContext:
             scale = np.where(self.revolute, math.pi / 180.0, 1.0)
             for target in qlist:
                 qf = self.to_model(target)
-                traj = lspb(start, qf, vmax=c.vmax_deg * scale, amax=c.amax_deg * scale,
+                traj = lspb(start, qf, vmax=vmax * scale, amax=amax * scale,
                             period=c.joint_period_us / 1e6, method="sync")
                 qs, ts = np.asarray(traj.q), np.asarray(traj.t)
                 if len(qs) < 2:
@@ -143,8 +177,23 @@ class RobotContext:
             return None
 
     # -- safety check ---------------------------------------------------------
-    def _check(self, q: tuple[float, ...]) -> Optional[str]:
-        """Why joint pose ``q`` is unsafe (joint limits, workspace), or ``None``."""
+    def hardware_limits(self) -> tuple[tuple[float, float], ...]:
+        """The arm's joint ranges in token units (deg / mm)."""
+        out = []
+        for j, (lo, hi) in enumerate(self.arm.qlim):
+            if self.revolute[j]:
+                lo, hi = math.degrees(lo), math.degrees(hi)
+            out.append((round(float(lo), 6) + 0.0, round(float(hi), 6) + 0.0))
+        return tuple(out)
+
+    def _check(self, q: tuple[float, ...], limits: Optional[tuple[tuple[float, float], ...]] = None,
+               tool: float = 0.0) -> Optional[str]:
+        """Why joint pose ``q`` is unsafe (joint limits, soft limits, workspace), or ``None``.
+
+        ``limits`` are the soft limits the operator set (token units), within
+        the hardware ranges; ``tool`` the tool length (the table check is on
+        the tool tip).
+        """
         qm = self.to_model(q)
         if not bool(self.arm.within_limits(qm)):
             try:
@@ -152,17 +201,24 @@ class RobotContext:
             except RobotError as e:
                 return f"joint limit: {_degrees_message(e, q, self)}"
             return "joint limit"
-        z = float(self.arm.fkine(qm)[2, 3])
+        for j, (v, (lo, hi)) in enumerate(zip(q, limits or ())):
+            if not lo - 1e-6 <= v <= hi + 1e-6:
+                unit = "deg" if self.revolute[j] else "mm"
+                return (f"joint limit: {self.arm.name} joint {j + 1} = {v:g} {unit} is outside its soft "
+                        f"limits [{lo:g}, {hi:g}] {unit}")
+        z = float(self.arm_for(tool).fkine(qm)[2, 3])
         if z < self.config.z_min - 1e-6:
             return f"workspace: z = {z:.1f} mm below the table at {self.config.z_min:.1f} mm"
         return None
 
-    def _check_plan(self, segments: Optional[tuple[Segment, ...]]) -> Optional[str]:
+    def _check_plan(self, segments: Optional[tuple[Segment, ...]],
+                    limits: Optional[tuple[tuple[float, float], ...]] = None,
+                    tool: float = 0.0) -> Optional[str]:
         """The first reason a plan is unsafe, or ``None``; a plan of ``None`` is unreachable."""
         if segments is None:
             return "workspace: a node of the path has no inverse kinematics solution"
         for q, _ in segments:
-            why = self.check(q)
+            why = self.check(q, limits, tool) if (limits or tool) else self.check(q)
             if why:
                 return why
         return None
@@ -181,14 +237,18 @@ class RobotContext:
         tm = "" if dt_us is None else "TM" + _fixed(dt_us / 1000, 3)
         return tm + "".join(f"{a}{_fixed(v, 2)}" for a, v in zip(AXES, q))
 
+    def goal_plan(self, goal: tuple) -> Optional[tuple[Segment, ...]]:
+        """The plan of ``goal = (cid, kind, q_from, arg, qlist, settings)``."""
+        return self.plan(*goal[1:])
+
     def segment_line(self, goal: tuple, k: int) -> str:
         """The PMAC line of segment ``k`` of the plan of ``goal``."""
-        q, dt = self.plan(*goal[1:])[k]
+        q, dt = self.goal_plan(goal)[k]
         return self.pmac_line(q, dt)
 
     def n_segments(self, goal: tuple) -> int:
         """How many segments the plan of ``goal`` has (0 when it has none)."""
-        return len(self.plan(*goal[1:]) or ())
+        return len(self.goal_plan(goal) or ())
 
     def move_time_us(self, line: str) -> int:
         """The ``TM`` move time of a line, microseconds (0 without ``TM``)."""

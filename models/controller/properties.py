@@ -24,6 +24,15 @@ can_answer      for every operator command ``c``: while it is in progress
 answered        ... and it reaches the HMI on every path (``AF``)
 stored_once     (``early_timeout`` only) no segment ``(c, k)`` is stored
                 twice on the card
+homed_motion    no segment reaches the card while its axes are not homed
+mode_motion     no move starts in an operating mode that does not allow it
+fault_stop      no segment is executed while the card is faulted (E-stop,
+                following error): every fault ends in a safe stop
+fault_latched   every fault of the card ends latched on the host (``AF``),
+                so no move is taken until the operator resets it
+params_checked  no parameter outside the card's own bounds ever reaches the
+                card (every parameter used was validated)
+shutdown        a finished run leaves the motors killed
 ==============  ===========================================================
 
 The per-request and per-command properties quantify over a finite set of
@@ -49,12 +58,15 @@ are declared.
 >>> p = properties(VERIFY)
 >>> p["buffer"]
 'AG tokens("PMAC\\'Buffer 1") <= 2'
->>> sorted(p) == sorted(BOUNDED_NAMES)
+>>> sorted(p) == sorted(BOUNDED_NAMES + SYSTEM_NAMES)
 True
+>>> print(p["fault_stop"])
+AG (count("PMAC'Faulted 1", "") = 0 -> not occurs("PMAC'Execute"))
+
 >>> "finishes" in properties(LOSSY), "can_finish" in properties(LOSSY)
 (False, True)
 >>> print(p["answered"])
-forall c in {1, 2, 3, 4, 5, 6, 7, 8}: AG (not marked("HMI'Idle 1") and tokens("HMI'Log 1") = c - 1 -> AF occurs("HMI'Complete", c=c))
+forall c in {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20}: AG (not marked("HMI'Idle 1") and tokens("HMI'Log 1") = c - 1 -> AF occurs("HMI'Complete", c=c))
 >>> print(acknowledged_one(1, -2, "EF"))
 AG (count("Communication'Pending 1", (1, -2)) >= 1 -> EF count("Top'Host Response 1", (1, -2, _)) >= 1)
 """
@@ -69,7 +81,8 @@ if TYPE_CHECKING:
 
 __all__ = ["properties", "request_ids", "acknowledged_one", "answered_one", "stored_once_one",
            "ACKNOWLEDGED", "ANSWERED", "STORED_ONCE",
-           "FINISHED", "UNSAFE", "BUFFER", "PENDING", "HOST_RESPONSE", "BOUNDED_NAMES", "AF_NAMES"]
+           "FINISHED", "UNSAFE", "BUFFER", "PENDING", "HOST_RESPONSE", "BOUNDED_NAMES", "AF_NAMES",
+           "SYSTEM_NAMES", "SYSTEM_PROPERTIES", "FAULT_BREAKS"]
 
 FINISHED = "HMI'Finished 1"
 UNSAFE = "PMAC'Unsafe 1"
@@ -77,9 +90,31 @@ BUFFER = "PMAC'Buffer 1"
 PENDING = "Communication'Pending 1"
 HOST_RESPONSE = "Top'Host Response 1"
 STORED = "PMAC'Stored 1"
+FAULTED = "PMAC'Faulted 1"
+LATCH = "System'Fault Latch 1"
 
 #: The properties that need every run to end (fail with unbounded losses).
-AF_NAMES = ("finishes", "acknowledged", "answered")
+AF_NAMES = ("finishes", "acknowledged", "answered", "fault_latched")
+
+#: The system-management and parameter-setting properties (every configuration declares them).
+SYSTEM_PROPERTIES: dict[str, str] = {
+    "homed_motion": 'AG not marked("PMAC\'Unhomed Motion 1")',
+    "mode_motion": 'AG not marked("Interpolation\'Wrong Mode 1")',
+    "fault_stop": f'AG (count("{FAULTED}", "") = 0 -> not occurs("PMAC\'Execute"))',
+    "fault_latched": f'AG (count("{FAULTED}", "") = 0 -> AF count("{LATCH}", "") = 0)',
+    "params_checked": 'AG not marked("PMAC\'Bad Parameter 1")',
+    "shutdown": f'AG (marked("{FINISHED}") -> count("PMAC\'Amplifiers 1", False) = 1)',
+}
+SYSTEM_NAMES = tuple(SYSTEM_PROPERTIES)
+
+#: The seeded fault that breaks each property (``--param fault=...``; some need a preset).
+FAULT_BREAKS: dict[str, str] = {
+    "terminal": "lost_ack", "can_finish": "lost_ack", "finishes": "lost_ack", "can_ack": "lost_ack",
+    "acknowledged": "lost_ack", "can_answer": "lost_ack", "answered": "lost_ack",
+    "safe": "no_safety", "buffer": "buffer_overflow", "stored_once": "naive_dedup",
+    "homed_motion": "no_homing_check", "mode_motion": "no_mode_check", "fault_stop": "no_interlock",
+    "fault_latched": "no_fault_latch", "params_checked": "no_param_check", "shutdown": "no_kill",
+}
 #: What a bounded-loss configuration declares (``stored_once`` is added with ``early_timeout``).
 BOUNDED_NAMES = ("terminal", "can_finish", "finishes", "safe", "buffer", "can_ack", "acknowledged",
                  "can_answer", "answered")
@@ -115,45 +150,53 @@ def stored_once_one(c: int, k: int) -> str:
 def request_ids(config: "Config", ctx: Optional["RobotContext"] = None) -> tuple[tuple[int, int], ...]:
     """Every request id ``(c, k)`` the host may send in ``config`` (an over-approximation).
 
-    Follows the script over every pose the arm may be in (a move that faults,
-    is refused or rejected leaves the pose unchanged), with the real IK and
-    planner: an online command is ``(c, -2)``; a planned move with ``n``
+    Follows the script over every pose the arm may be in, every teach file and
+    every host setting (a move or parameter that faults, is refused or
+    rejected leaves them unchanged), with the real IK and planner: a system,
+    parameter or gripper command is ``(c, -2)``; a planned move with ``n``
     segments is ``(c, 0) .. (c, n-1)`` and ``(c, -1)``.
 
     >>> from models.controller.config import VERIFY
-    >>> [r for r in request_ids(VERIFY) if r[0] in (1, 8)]
-    [(1, -2), (8, -2)]
+    >>> [r for r in request_ids(VERIFY) if r[0] in (1, 3, 4, 19, 20)]   # command 3 is refused, but may be sent
+    [(1, -2), (3, -1), (3, 0), (3, 1), (3, 2), (3, 3), (4, -2), (19, -2), (20, -2)]
     """
+    from . import settings
     from .context import RobotContext
     from .kinematics import jog_target, targets
 
     ctx = ctx or RobotContext(config)
     ids: set[tuple[int, int]] = set()
-    states = {(tuple(float(v) for v in config.home_q), ())}        # (pose, teach file)
+    states = {(tuple(float(v) for v in config.home_q), (), settings.default(ctx))}   # (pose, file, setup)
     for c, (kind, arg) in enumerate(config.script, start=1):
         nxt: set = set()
-        for q, f in states:
-            if kind in ("param", "grip"):
+        for q, f, s in states:
+            nxt.add((q, f, s))
+            if kind in ("power", "home", "reset", "shutdown", "grip"):
                 ids.add((c, -2))
-                nxt.add((q, f))
+                continue
+            if kind in ("param", "set"):
+                ids.add((c, -2))
+                nxt.add((q, f, settings.apply(s, kind, arg)))
                 continue
             if kind == "teach":
-                nxt.add((q, f + (q,)))
+                nxt.add((q, f + (q,), s))
                 continue
-            nxt.add((q, f))
+            ps = settings.planning(s)
             if kind in ("line", "arc", "joint"):
-                t = targets(ctx, kind, arg, q)
-                goal = None if t is None else (kind, q, arg, t if kind == "joint" else ())
+                t = targets(ctx, kind, arg, q, ps)
+                goal = None if t is None else (kind, q, arg, t if kind == "joint" else (), ps)
             elif kind == "jog":
-                goal = ("jog", q, arg, (jog_target(q, arg),))
-            else:  # replay
-                goal = ("replay", q, arg, f) if f else None
+                goal = ("jog", q, arg, (jog_target(q, arg),), ps)
+            elif kind == "replay":
+                goal = ("replay", q, arg, f, ps) if f else None
+            else:   # mode
+                goal = None
             segs = None if goal is None else ctx.plan(*goal)
             if segs is None:
                 continue
             ids |= {(c, k) for k in range(len(segs))} | {(c, -1)}
             if segs:
-                nxt.add((segs[-1][0], f))
+                nxt.add((segs[-1][0], f, s))
         states = nxt
     return tuple(sorted(ids))
 
@@ -184,6 +227,9 @@ def properties(config: "Config | int | None" = None, ctx: Optional["RobotContext
         "can_answer": f"forall c in {_values(cmds)}: " + ANSWERED.format(op="EF"),
         "answered": f"forall c in {_values(cmds)}: " + ANSWERED.format(op="AF"),
     }
+    props.update(SYSTEM_PROPERTIES)
+    if not any(kind == "shutdown" for kind, _ in config.script):
+        del props["shutdown"]
     if config.max_losses is None:
         for name in AF_NAMES:
             del props[name]

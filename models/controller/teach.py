@@ -13,6 +13,7 @@ port     colour  direction  meaning
 =======  ======  =========  ===============================================
 Command  CMD     In         operator commands (takes ``teach``, ``replay``)
 Pose     POSE    I/O        the current commanded pose (read)
+Params   SETUP   I/O        the host's settings (read: the planning settings of the replay)
 Goal     GOAL    Out        the replay move for the planner
 Result   RESULT  Out        ``(cid, "done")`` for teach, ``"empty teach file"``
 =======  ======  =========  ===============================================
@@ -30,6 +31,7 @@ from typing import TYPE_CHECKING
 import cpn
 from cpn import var
 
+from . import settings
 from .colours import colour_sets
 from .config import Config
 from .context import RobotContext
@@ -62,11 +64,12 @@ def module(config: Config, ctx: RobotContext) -> cpn.Module:
     m = cpn.Module("Teach")
     command = m.place("Command", cs.CMD, port="in")
     pose = m.place("Pose", cs.POSE, port="io")
+    params = m.place("Params", cs.SETUP, port="io")
     goal = m.place("Goal", cs.GOAL, port="out")
     result = m.place("Result", cs.RESULT, port="out")
     file = m.place("File", cs.QLIST, init=[()])
     c, a, q, f = var("c", cs.CID), var("a", cs.ARG), var("q", cs.POSE), var("f", cs.QLIST)
-    kd = var("kd", cs.KIND)
+    kd, s = var("kd", cs.KIND), var("s", cs.SETUP)
 
     record = m.transition("Record", guard=lambda kd: kd == "teach")
     m.arc(command, record, (c, kd, a))
@@ -79,7 +82,8 @@ def module(config: Config, ctx: RobotContext) -> cpn.Module:
     m.arc(command, replay, (c, kd, a))
     m.arc(pose, replay, q, both=True)
     m.arc(file, replay, f, both=True)
-    m.arc(replay, goal, lambda c, q, a, f: (c, "replay", q, a, f))
+    m.arc(params, replay, s, both=True)
+    m.arc(replay, goal, lambda c, q, a, f, s: (c, "replay", q, a, f, settings.planning(s)))
 
     empty = m.transition("Replay Empty", guard=lambda kd, f: kd == "replay" and len(f) == 0)
     m.arc(command, empty, (c, kd, a))

@@ -5,16 +5,21 @@ Socket places of ``Top`` (and the ports assigned to them):
 =============  ======  ====================================================
 socket         colour  ports (module'port)
 =============  ======  ====================================================
-Operator Cmd   CMD     HMI'Command (out); Parameters, Kinematics, Teach 'Command (in)
+Operator Cmd   CMD     HMI'Command (out); System'Command (in)
+Command        CMD     System'Dispatched (out); Parameters, Kinematics, Teach 'Command (in)
 Cmd Result     RESULT  HMI'Result (in); the others' Result (out)
-Params         INT     Parameters'Params (io); the speed override % the HMI set
+Params         SETUP   Parameters'Params (io); Safety, Kinematics, Teach 'Params (io, read)
+Proposed       CMD     Parameters'Proposed (out); Safety'Proposed (in)
+Validated      CMD     Safety'Validated (out); Parameters'Validated (in)
+Mode           MODE    System'Mode (io); Interpolation'Mode (io, read)
+E-Stop Wire    UNIT    System'E-Stop (out); PMAC'E-Stop (in)
 Pose           POSE    Kinematics, Teach, Interpolation 'Pose (io)
 Goal           GOAL    Kinematics, Teach 'Goal (out); Interpolation'Goal (in)
 Planned        GOAL    Interpolation'Planned (out); Safety'Planned (in)
 Approved       GOAL    Safety'Approved (out); Interpolation'Approved (in)
-Fault          RESP    Interpolation'Fault (out); Safety'Fault (in)
-Host Request   REQ     Parameters, Interpolation 'Request (out); Communication'Request (in)
-Host Response  RESP    Communication'Response (out); Parameters, Interpolation 'Response (in)
+Fault          RESP    Interpolation'Fault (out); System'Fault (in)
+Host Request   REQ     System, Parameters, Interpolation 'Request (out); Communication'Request (in)
+Host Response  RESP    Communication'Response (out); System, Parameters, Interpolation 'Response (in)
 To PMAC        REQ     Communication'To PMAC (out); PMAC'Request (in)
 From PMAC      RESP    PMAC'Response (out); Communication'From PMAC (in)
 =============  ======  ====================================================
@@ -25,7 +30,8 @@ replacement mapping, which is how a researcher swaps a module.
 
 >>> from models.controller.config import VERIFY
 >>> [s.name for s in build(VERIFY).substitutions]  # doctest: +NORMALIZE_WHITESPACE
-['HMI', 'Parameters', 'Kinematics', 'Teach', 'Interpolation', 'Safety', 'Communication', 'PMAC']
+['HMI', 'System', 'Parameters', 'Kinematics', 'Teach', 'Interpolation', 'Safety', 'Communication',
+ 'PMAC']
 """
 
 from __future__ import annotations
@@ -34,7 +40,7 @@ from typing import Callable, Mapping, Optional
 
 import cpn
 
-from . import communication, hmi, interpolation, kinematics, parameters, pmac, safety, teach
+from . import communication, hmi, interpolation, kinematics, parameters, pmac, safety, settings, system, teach
 from .colours import colour_sets
 from .config import Config
 from .context import RobotContext
@@ -46,6 +52,7 @@ ModuleBuilder = Callable[[Config, RobotContext], cpn.Module]
 #: Substitution transition name -> module builder (the default modules).
 MODULES: dict[str, ModuleBuilder] = {
     "HMI": hmi.module,
+    "System": system.module,
     "Parameters": parameters.module,
     "Kinematics": kinematics.module,
     "Teach": teach.module,
@@ -58,17 +65,23 @@ MODULES: dict[str, ModuleBuilder] = {
 #: Port -> socket assignment of each substitution transition.
 ASSIGNMENT: dict[str, dict[str, str]] = {
     "HMI": {"Command": "Operator Cmd", "Result": "Cmd Result"},
-    "Parameters": {"Command": "Operator Cmd", "Result": "Cmd Result", "Params": "Params",
+    "System": {"Command": "Operator Cmd", "Dispatched": "Command", "Result": "Cmd Result",
+               "Request": "Host Request", "Response": "Host Response", "Fault": "Fault", "Mode": "Mode",
+               "E-Stop": "E-Stop Wire"},
+    "Parameters": {"Command": "Command", "Result": "Cmd Result", "Params": "Params",
+                   "Proposed": "Proposed", "Validated": "Validated",
                    "Request": "Host Request", "Response": "Host Response"},
-    "Kinematics": {"Command": "Operator Cmd", "Pose": "Pose", "Goal": "Goal", "Result": "Cmd Result"},
-    "Teach": {"Command": "Operator Cmd", "Pose": "Pose", "Goal": "Goal", "Result": "Cmd Result"},
+    "Kinematics": {"Command": "Command", "Pose": "Pose", "Params": "Params", "Goal": "Goal",
+                   "Result": "Cmd Result"},
+    "Teach": {"Command": "Command", "Pose": "Pose", "Params": "Params", "Goal": "Goal", "Result": "Cmd Result"},
     "Interpolation": {"Goal": "Goal", "Planned": "Planned", "Approved": "Approved",
                       "Request": "Host Request", "Response": "Host Response", "Pose": "Pose",
-                      "Result": "Cmd Result", "Fault": "Fault"},
-    "Safety": {"Planned": "Planned", "Approved": "Approved", "Result": "Cmd Result", "Fault": "Fault"},
+                      "Result": "Cmd Result", "Fault": "Fault", "Mode": "Mode"},
+    "Safety": {"Planned": "Planned", "Approved": "Approved", "Result": "Cmd Result", "Params": "Params",
+               "Proposed": "Proposed", "Validated": "Validated"},
     "Communication": {"Request": "Host Request", "Response": "Host Response", "To PMAC": "To PMAC",
                       "From PMAC": "From PMAC"},
-    "PMAC": {"Request": "To PMAC", "Response": "From PMAC"},
+    "PMAC": {"Request": "To PMAC", "Response": "From PMAC", "E-Stop": "E-Stop Wire"},
 }
 
 
@@ -85,8 +98,13 @@ def build(config: Config, ctx: Optional[RobotContext] = None,
     top = cpn.Module("Top")
     sockets = {
         "Operator Cmd": top.place("Operator Cmd", cs.CMD),
+        "Command": top.place("Command", cs.CMD),
         "Cmd Result": top.place("Cmd Result", cs.RESULT),
-        "Params": top.place("Params", cs.INT, init=[100]),
+        "Params": top.place("Params", cs.SETUP, init=[settings.default(ctx)]),
+        "Proposed": top.place("Proposed", cs.CMD),
+        "Validated": top.place("Validated", cs.CMD),
+        "Mode": top.place("Mode", cs.MODE, init=["none"]),
+        "E-Stop Wire": top.place("E-Stop Wire", cs.UNIT),
         "Pose": top.place("Pose", cs.POSE, init=[tuple(float(v) for v in config.home_q)]),
         "Goal": top.place("Goal", cs.GOAL),
         "Planned": top.place("Planned", cs.GOAL),

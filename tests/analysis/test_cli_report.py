@@ -209,8 +209,11 @@ def test_property_names_reach_json_and_html_once(tmp_path, capsys):
     assert "fails for (c, k) = (1, -2): AG" in out
     d = json.loads((tmp_path / "r.json").read_text())
     names = [p["name"] for p in d["properties"]]
-    assert names == ["terminal", "can_finish", "finishes", "safe", "buffer", "can_ack", "acknowledged",
-                     "can_answer", "answered"]
+    assert names[:9] == ["terminal", "can_finish", "finishes", "safe", "buffer", "can_ack", "acknowledged",
+                         "can_answer", "answered"]
+    from models.controller import net
+
+    assert names == list(net().properties)
     ack = d["properties"][names.index("acknowledged")]
     assert ack["holds"] is False and ack["instance"] == {"c": 1, "k": -2}
     assert main(["report", "models.controller:net", "--param", "fault=lost_ack", "--format", "html",

@@ -10,7 +10,8 @@ from models.controller import EARLY, LOSSY, TIMED, VERIFY, net
 from models.controller.context import RobotContext
 from models.controller.properties import AF_NAMES, BUFFER, FINISHED, PENDING, UNSAFE, properties, request_ids
 
-MODULES = ["HMI", "Parameters", "Kinematics", "Teach", "Interpolation", "Safety", "Communication", "PMAC"]
+MODULES = ["HMI", "System", "Parameters", "Kinematics", "Teach", "Interpolation", "Safety", "Communication",
+           "PMAC"]
 
 
 @pytest.fixture(scope="module")
@@ -73,9 +74,85 @@ def test_fault_variant_is_caught(fault, prop):
         assert n.tokens(end, "Communication'Pending 1")
     elif fault == "no_safety":
         assert n.tokens(end, UNSAFE)
-        assert any(t.name == "Safety'Refuse E-Stop 1" for t in n.transitions)   # E-stop kept
+        assert not any(t.name == "Safety'Reject 1" for t in n.transitions)
     else:
         assert len(n.tokens(end, BUFFER)) > VERIFY.buffer_size
+
+
+# each system-management / parameter-setting property, its seeded fault, and what the end of the
+# counterexample shows (the observer place or the state the property is about)
+SYSTEM_FAULTS = [
+    ("no_homing_check", "homed_motion", lambda n, s: n.tokens(s, "PMAC'Unhomed Motion 1")),
+    ("no_mode_check", "mode_motion", lambda n, s: n.tokens(s, "Interpolation'Wrong Mode 1")),
+    ("no_interlock", "fault_stop", lambda n, s: "estop" in n.tokens(s, "PMAC'Faulted 1")),
+    ("no_fault_latch", "fault_latched", lambda n, s: not n.enabled(s)
+     and "" in n.tokens(s, "System'Fault Latch 1") and "" not in n.tokens(s, "PMAC'Faulted 1")),
+    ("no_param_check", "params_checked", lambda n, s: n.tokens(s, "PMAC'Bad Parameter 1")),
+    ("no_kill", "shutdown", lambda n, s: n.tokens(s, FINISHED) and True in n.tokens(s, "PMAC'Amplifiers 1")),
+]
+
+
+@pytest.mark.parametrize("fault, prop, shows", SYSTEM_FAULTS, ids=[f for f, _, _ in SYSTEM_FAULTS])
+def test_system_fault_breaks_its_property(fault, prop, shows):
+    from models.controller.properties import FAULT_BREAKS
+
+    assert FAULT_BREAKS[prop] == fault
+    n = net(fault=fault)
+    ss = state_space(n)
+    assert ss.status == "Full"
+    r = check(ss, n.properties[prop])
+    assert not r.holds and r.path
+    end = _replay(n, r.path)
+    assert end == ss.state(r.nodes[-1])
+    assert shows(n, end)
+    if fault == "no_interlock":        # the path ends with the segment the faulted card executes
+        assert r.path[-1].transition.name == "PMAC'Execute 1"
+    others = [p for p in SYSTEM_FAULTS if p[0] != fault]
+    for _, other, _ in others:          # each fault breaks its own property, not the others
+        assert check(ss, n.properties[other]).holds, other
+
+
+def test_refusals_and_rejections_in_the_logs(verified):
+    n, ss = verified
+    log = n.place_index("HMI'Log 1")
+    logs = [dict(ss.state(d).marking[log].distinct()) for d in dead_markings(ss)]
+    for lg in logs:
+        assert len(lg) == len(VERIFY.script)
+        assert lg[3] == "refused: not homed"                      # a line before homing
+        assert lg[10].startswith("invalid parameter: amax = 5000")  # beyond the hardware
+        assert lg[20] == "done"                                    # shutdown
+    assert any(lg[14] == "refused: mode teach does not allow line" for lg in logs)
+    assert any(lg[18] == "refused: fault latched" for lg in logs)  # an E-stop during the jog
+    assert all(lg[14] in ("refused: mode teach does not allow line", "refused: fault latched") for lg in logs)
+
+
+def test_validated_settings_reach_the_planner_and_the_card():
+    from models.controller import settings
+    from models.controller.config import LIMIT, TOOL, VMAX
+
+    ctx = RobotContext(VERIFY)
+    s0 = settings.default(ctx)
+    s1 = settings.apply(s0, "set", (VMAX, 30))
+    q0, qf = VERIFY.home_q, (4.63, 79.93, 137.0, 84.56)
+    fast = ctx.plan("replay", q0, (), (qf,), settings.planning(s0))
+    slow = ctx.plan("replay", q0, (), (qf,), settings.planning(s1))
+    assert fast[-1][0] == slow[-1][0] == qf
+    assert sum(dt for _, dt in slow) > 1.5 * sum(dt for _, dt in fast)      # the lower speed limit is used
+    s2 = settings.apply(s0, "set", (LIMIT, 0, 10, 40))
+    assert ctx.check_plan(fast, settings.soft_limits(s2)).startswith("joint limit")   # soft limit used
+    assert settings.validate(ctx, s0, "set", (TOOL, 151)).startswith("invalid parameter")
+    s3 = settings.apply(s0, "set", (TOOL, 50))
+    q_tool = ctx.ik_point(1, q0, settings.planning(s3))
+    assert q_tool[2] == pytest.approx(qf[2] - 50)                            # the tool shortens d3
+    from models.controller.pmac import CardParams
+
+    card = CardParams(ctx.arm.n)
+    for kind, arg in (("set", (VMAX, 60)), ("set", (LIMIT, 0, -45, 45)), ("set", (TOOL, 50)), ("param", (80,))):
+        assert settings.validate(ctx, s0, kind, arg) is None
+        assert card.violation(settings.card_line(ctx, kind, arg)) is None
+    for kind, arg in (("set", (VMAX, 500)), ("set", (LIMIT, 0, -60, 45)), ("set", (TOOL, 500))):
+        assert settings.validate(ctx, s0, kind, arg) is not None
+        assert card.violation(settings.card_line(ctx, kind, arg)) is not None
 
 
 def test_fault_param_from_cli_string():
@@ -210,20 +287,25 @@ def test_card_check_is_independent_of_the_host_check():
               VERIFY.home_q]:
         assert (card.violation(q) is None) == (ctx.check(q) is None)
     # a host whose safety oracle approves everything: the card still flags the unsafe jog
-    ctx.check = lambda q: None
+    ctx.check = lambda q, *limits: None
     n = cpn.Net(build(VERIFY, ctx))
     ss = state_space(n)
     assert upper_integer_bound(ss, UNSAFE) >= 1
 
 
-def test_jog_after_a_following_error_starts_from_home(verified):
+LINE_AB, JOG = 6, 16        # command numbers in VERIFY_SCRIPT
+
+
+def test_jog_after_a_fault_and_recovery_starts_from_home(verified):
     n, ss = verified
+    assert VERIFY.script[LINE_AB - 1] == ("line", (1,)) and VERIFY.script[JOG - 1][0] == "jog"
     log = n.place_index("HMI'Log 1")
     logs = [dict(ss.state(d).marking[log].distinct()) for d in dead_markings(ss)]
-    after_fault = [lg for lg in logs if lg[2].startswith("fault")]
-    assert after_fault and all(lg[4] in ("done", "estop") for lg in after_fault)   # 44.23 deg: safe
-    assert any(lg[4] == "done" for lg in after_fault)
-    assert any(lg[2] == "done" and "joint limit" in lg[4] for lg in logs)  # from B: 64.63 deg
+    after_fault = [lg for lg in logs if lg[LINE_AB].startswith("fault")]
+    causes = {lg[LINE_AB] for lg in after_fault}
+    assert causes == {"fault: following error", "fault: estop"}
+    assert all(lg[LINE_AB + 1] == "done" and lg[JOG] == "done" for lg in after_fault)   # reset; 44.23 deg: safe
+    assert any(lg[LINE_AB] == "done" and "joint limit" in lg[JOG] for lg in logs)  # from B: 64.63 deg
 
 
 def test_pmac_lines_are_fixed_point_and_parse():
@@ -254,7 +336,7 @@ def test_speed_override_is_applied_by_the_card():
     from models.controller.monitors import measures, simulate
 
     def cycle(v):
-        cfg = TIMED.replace(script=(("param", (v,)), ("line", (1,))))
+        cfg = TIMED.replace(script=(("power", ()), ("home", ()), ("mode", (1,)), ("param", (v,)), ("line", (1,))))
         return measures(simulate(net(config=cfg), seed=1)).cycle_mean_cart
 
     assert cycle(50) == pytest.approx(2 * cycle(100), rel=0.01)
