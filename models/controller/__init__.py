@@ -37,11 +37,11 @@ from typing import Mapping, Optional
 
 import cpn
 
-from .config import EARLY, FAULTS, LOSSY, PRESETS, TIMED, VERIFY, Config
+from .config import CARD, EARLY, FAULTS, LOSSY, PRESETS, TIMED, VERIFY, Config
 from .context import RobotContext
 from .top import MODULES, build
 
-__all__ = ["net", "timed_net", "make_config", "Config", "VERIFY", "LOSSY", "EARLY", "TIMED", "FAULTS",
+__all__ = ["net", "timed_net", "make_config", "Config", "VERIFY", "LOSSY", "EARLY", "TIMED", "CARD", "FAULTS",
            "PRESETS", "MODULES", "RobotContext", "build"]
 
 
@@ -88,8 +88,8 @@ def make_config(fault: Optional[str] = None, timed: bool = False, buffer_size: O
         changes["max_losses"] = max_losses
     if fault is None:
         changes["fault"] = None
-    if timed != base.timed and config is not None:
-        changes["timed"] = timed
+    if timed and not base.timed:
+        changes["timed"] = True
     return base.replace(**changes)
 
 

@@ -19,6 +19,8 @@ SETUP      INT * REAL * REAL * REAL * POSE * QLIST      the host's validated set
                                                         user frame ``(x, y, z)``, soft limits
                                                         ``((lo, hi), ...)`` (token units)
 MODE       enum of :data:`~.config.MODES`               operating mode
+MOVING     CID * INT * STRING * POSE * INT * INT        the card's running segment: id, line,
+                                                        start (counts), start time, duration
 MOTION     GOAL * INT                                   a move being streamed: next segment
 RESULT     CID * STRING                                 a command's outcome ("done", "unsafe
                                                         ...", "unreachable", "estop", "fault")
@@ -78,6 +80,7 @@ class ColourSets(NamedTuple):
     SETUP: ColourSet
     MODE: ColourSet
     STRING: ColourSet
+    MOVING: ColourSet
 
 
 @functools.lru_cache(maxsize=2)
@@ -106,5 +109,6 @@ def colour_sets(timed: bool = False) -> ColourSets:
     SETUP = colours.product("SETUP", colours.INT, colours.REAL, colours.REAL, colours.REAL, POSE, QLIST,
                             timed=t)
     MODE = colours.enum("MODE", *MODES, timed=t)
+    MOVING = colours.product("MOVING", CID, colours.INT, colours.STRING, POSE, colours.INT, colours.INT, timed=t)
     return ColourSets(UNIT, BOOL, INT, CID, KIND, ARG, POSE, QLIST, CMD, SCRIPT, GOAL, MOTION,
-                      RESULT, REQ, RID, RESP, LAST, VARS, SETUP, MODE, STRING)
+                      RESULT, REQ, RID, RESP, LAST, VARS, SETUP, MODE, STRING, MOVING)

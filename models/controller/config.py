@@ -66,7 +66,7 @@ import dataclasses
 from dataclasses import dataclass
 
 __all__ = ["Config", "POINTS", "HOME_Q", "VERIFY_SCRIPT", "EARLY_SCRIPT", "TIMED_SCRIPT", "VERIFY", "LOSSY", "EARLY", "TIMED", "FAULTS",
-           "KINDS", "PRESETS", "SYSTEM_KINDS", "MOTION_KINDS", "MODES", "MODE_ALLOWS", "PARAMETERS", "allowed"]
+           "KINDS", "PRESETS", "CARD", "SYSTEM_KINDS", "MOTION_KINDS", "MODES", "MODE_ALLOWS", "PARAMETERS", "allowed"]
 
 #: Command kinds understood by the HMI.
 KINDS = ("param", "line", "arc", "joint", "jog", "teach", "replay", "grip",
@@ -203,6 +203,10 @@ class Config:
     following_error: bool = True     #: the PMAC may raise one following-error fault
     z_min: float = 200.0             #: workspace: table height
     fault: str | None = None         #: seeded design fault, one of FAULTS
+    card_cycle: bool = False         #: timed: the card's servo / motion-program / PLC interrupts
+    i10: float = 3713707.0           #: PMAC I10, servo interrupt time (1/8388608 ms): 442.71 us
+    plants: tuple[tuple[float, ...], ...] = ()   #: per axis (max_accel, time_constant, resolution, bias)
+    gains: tuple[tuple[str, float], ...] = ()    #: overrides of cardcycle.GAINS, e.g. (("kp", 40.0),)
     timed: bool = False
     cart_period_us: int = 35_000     #: Cartesian interpolation period
     joint_period_us: int = 8_000     #: joint-space interpolation period
@@ -230,6 +234,8 @@ class Config:
                 raise ValueError(f"Config(script): unknown command kind {kind!r}; expected one of {KINDS}")
             if not isinstance(arg, tuple):
                 raise ValueError(f"Config(script): argument of {kind!r} must be a tuple, got {arg!r}")
+        if self.card_cycle and not self.timed:
+            raise ValueError("Config(card_cycle=True) needs timed=True: the card's interrupts are timed")
         if self.step_mm <= 0:
             raise ValueError(f"Config(step_mm={self.step_mm!r}): expected > 0")
 
@@ -258,3 +264,12 @@ TIMED = Config(
     script=TIMED_SCRIPT, step_mm=8.0, joint_segments=0, buffer_size=8, max_losses=0,
     estop=False, following_error=False, timed=True,
 )
+
+#: The card's own cycle (timed): servo interrupts every I10, motion program, PLC scan, with
+#: the PID and plant of ``robot.pmac.servo`` (:mod:`.cardcycle`).  A short script: one line.
+CARD = TIMED.replace(card_cycle=True, script=(
+    ("power", ()), ("home", ()), ("mode", (AUTO,)), ("param", (100,)), ("line", (1,)), ("grip", (1,)),
+    ("shutdown", ())))
+
+PRESETS["timed"] = TIMED
+PRESETS["card"] = CARD

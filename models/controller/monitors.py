@@ -58,6 +58,9 @@ class MeanCI(NamedTuple):
     missing: int
 
 
+_SERVO_TICK_US = 443   # one servo period (I10 = 442.71 us), rounded up
+
+
 def monitors(net: cpn.Net) -> list:
     """The engine monitors ``cpn simulate models.controller:timed_net`` attaches:
     the PMAC buffer level (time-weighted), segments executed, host requests
@@ -177,18 +180,21 @@ def measures(log: Iterable[Any], joint_period_us: int = 8_000) -> Measures:
         elif name == "PMAC'Store Segment 1":
             level += 1
             lmax = max(lmax, level)
-        elif name == "PMAC'Following Error 1":
+        elif name in ("PMAC'Following Error 1", "Card Cycle'Trip Card 1", "PMAC'E-Stop Interlock 1"):
             level = 0
         elif name == "PMAC'Online Command 1" and str(b["line"]).startswith("%"):
             override = float(str(b["line"])[1:])
-        elif name == "PMAC'Execute 1":
+        elif name in ("PMAC'Execute 1", "Card Cycle'Motion Program 1"):
             level -= 1
             c, dt = b["c"], int(round(_tm_us(b["line"]) * 100 / override))
             if c in prev and b["k"] > 0:
                 start, dur = prev[c]
                 cyc = t - start
                 (joint if dur <= joint_period_us else cart).append(cyc)
-                if t > start + dur:
+                # the card cycle starts a segment at the first servo tick after the
+                # previous one ended: up to one servo period late is no underrun
+                tol = _SERVO_TICK_US if name == "Card Cycle'Motion Program 1" else 0
+                if t > start + dur + tol:
                     underruns += 1
                     starve += t - (start + dur)
             prev[c] = (t, dt)

@@ -308,33 +308,45 @@ def module(config: Config, ctx: RobotContext) -> cpn.Module:
         m.arc(request, drop, (c, k, line))
         m.arc(last, drop, (c0, k0, s0), both=True)
 
-    execute = m.transition("Execute", guard=lambda k, n: k == n)
-    m.arc(buffer, execute, (c, k, line))
-    m.arc(servo, execute, n)
-    m.arc(amps, execute, True, both=True)
-    if timed:   # the card's time base: TM stretched by the speed override
-        m.arc(variables, execute, vv, both=True)
-        m.arc(execute, servo, lambda n: n + 1,
-              delay=lambda line, vv: int(round(ctx.move_time_us(line) * 100 / vv[0])))
-    else:
-        m.arc(execute, servo, lambda n: n + 1)
-    m.arc(execute, free, None)
-
     def flush(t: cpn.Transition) -> None:
         m.reset(buffer, t)
         m.reset(free, t)
         m.arc(t, free, ms(*[()] * config.buffer_size))
+        if in_motion is not None:
+            m.reset(in_motion, t)
 
-    fe_on = config.following_error
-    ferr = m.transition("Following Error", guard=lambda k, n: fe_on and k == n)
-    m.arc(buffer, ferr, (c, k, line))
-    m.arc(servo, ferr, n, both=True)
-    m.arc(fe_budget, ferr, None)
-    m.arc(faulted, ferr, "")
-    m.arc(amps, ferr, a)
-    m.arc(ferr, faulted, "following error")
-    m.arc(ferr, amps, False)
-    flush(ferr)
+    in_motion = None
+    if config.card_cycle:       # the card's own interrupts (timed subnet, cardcycle.py)
+        from . import cardcycle
+
+        in_motion = m.place("In Motion", cs.MOVING)
+        in_position = m.place("In Position", cs.BOOL, init=[True])
+        m.substitute("Card Cycle", cardcycle.module(config, ctx), {
+            "Buffer": buffer, "Free Slots": free, "Servo": servo, "Amplifiers": amps, "Faulted": faulted,
+            "Variables": variables, "Gripper": gripper, "In Motion": in_motion, "In Position": in_position})
+    else:
+        execute = m.transition("Execute", guard=lambda k, n: k == n)
+        m.arc(buffer, execute, (c, k, line))
+        m.arc(servo, execute, n)
+        m.arc(amps, execute, True, both=True)
+        if timed:   # the card's time base: TM stretched by the speed override
+            m.arc(variables, execute, vv, both=True)
+            m.arc(execute, servo, lambda n: n + 1,
+                  delay=lambda line, vv: int(round(ctx.move_time_us(line) * 100 / vv[0])))
+        else:
+            m.arc(execute, servo, lambda n: n + 1)
+        m.arc(execute, free, None)
+
+        fe_on = config.following_error
+        ferr = m.transition("Following Error", guard=lambda k, n: fe_on and k == n)
+        m.arc(buffer, ferr, (c, k, line))
+        m.arc(servo, ferr, n, both=True)
+        m.arc(fe_budget, ferr, None)
+        m.arc(faulted, ferr, "")
+        m.arc(amps, ferr, a)
+        m.arc(ferr, faulted, "following error")
+        m.arc(ferr, amps, False)
+        flush(ferr)
 
     status = m.transition("Report Status", guard=lambda c, k, c0, k0: k == -1 and fresh(c, k, c0, k0))
     m.arc(request, status, (c, k, line))
@@ -342,6 +354,9 @@ def module(config: Config, ctx: RobotContext) -> cpn.Module:
     m.arc(faulted, status, f, both=True)
     m.arc(servo, status, n)
     m.inhibitor(buffer, status)
+    if in_motion is not None:      # motion done: the last segment over and every axis in position
+        m.inhibitor(in_motion, status)
+        m.arc(in_position, status, lambda f: True if not f else ms(), both=True)
     m.arc(status, servo, 0)
     m.arc(status, last, lambda c, f: (c, -1, "fault: " + f if f else "done"))
     m.arc(status, response, lambda c, f: (c, -1, "fault: " + f if f else "done"), delay=srv)
@@ -392,10 +407,11 @@ def module(config: Config, ctx: RobotContext) -> cpn.Module:
     m.arc(kill, amps, False)
     m.arc(kill, homed, False)
 
-    plc = m.transition("Gripper PLC", guard=lambda vv, gr: vv[1] != gr)
-    m.arc(variables, plc, vv, both=True)
-    m.arc(gripper, plc, gr)
-    m.arc(plc, gripper, lambda vv: vv[1])
+    if not config.card_cycle:   # (with the card cycle: its PLC scan)
+        plc = m.transition("Gripper PLC", guard=lambda vv, gr: vv[1] != gr)
+        m.arc(variables, plc, vv, both=True)
+        m.arc(gripper, plc, gr)
+        m.arc(plc, gripper, lambda vv: vv[1])
 
     interlock = m.transition("E-Stop Interlock", guard=lambda f: f != "estop")
     m.arc(estop, interlock, None, both=True)

@@ -1,0 +1,67 @@
+"""The PMAC card's own cycle (models/controller/cardcycle.py): servo interrupts, PID, PLC scan."""
+
+from __future__ import annotations
+
+import pytest
+
+from models.controller import CARD, net
+from models.controller.context import RobotContext
+from models.controller.cardcycle import COUNTS, GAINS, servo_period_us, tick_time
+from models.controller.monitors import measures, simulate
+
+SERVO = "Card Cycle'Servo Cycle 1"
+HOLD = "Card Cycle'Servo Hold 1"
+
+
+def _results(log):
+    return {e.binding_element.binding["c"]: e.binding_element.binding["why"] for e in log
+            if e.binding_element.transition.name == "HMI'Complete 1"}
+
+
+@pytest.fixture(scope="module")
+def card_run():
+    n = net(preset="card")
+    return n, simulate(n, seed=1)
+
+
+def test_card_cycle_runs_the_line_with_the_servo_loop(card_run):
+    n, log = card_run
+    assert set(_results(log).values()) == {"done"} and len(_results(log)) == len(CARD.script)
+    ticks = [e for e in log if e.binding_element.transition.name in (SERVO, HOLD)]
+    n_of = [e.binding_element.binding["n"] for e in ticks]
+    assert n_of == sorted(n_of)
+    period = servo_period_us(CARD.i10)
+    # consecutive interrupts are one I10 period apart (integer microseconds, no drift)
+    gaps = {int(b.time) - int(a.time) for a, b in zip(ticks, ticks[1:])
+            if b.binding_element.binding["n"] == a.binding_element.binding["n"] + 1}
+    assert gaps <= {tick_time(k + 1, period) - tick_time(k, period) for k in range(1, 2000)} == {442, 443}
+    # the PID keeps the following error small and the axes reach the segment targets
+    moving = [e.binding_element.binding for e in ticks if e.binding_element.transition.name == SERVO]
+    fe = [max(abs(x[3] - x[2]) for x in b["ax"]) for b in moving]
+    assert 0 < max(fe) < GAINS["fatal"]
+    last = moving[-1]["mv"]
+    target = tuple(v * COUNTS for v in RobotContext(CARD).parse_line(last[2]))
+    end_axes = [e.binding_element.binding for e in ticks if e.binding_element.binding["a"]][-1]["ax"]
+    assert all(abs(x[2] - t) < 5.0 for x, t in zip(end_axes, target))       # within 5 counts (0.005 deg)
+    m = measures(log)
+    assert m.underruns == 0 and 30_000 <= m.cycle_mean_cart <= 35_500
+    plc = [e for e in log if e.binding_element.transition.name == "Card Cycle'PLC Scan 1"]
+    assert plc and any(e.binding_element.binding["gr"] != e.binding_element.binding["vv"][1] for e in plc)
+
+
+def test_a_weak_motor_trips_the_card_with_a_following_error():
+    weak = ((2.0e5, 0.05, 1 / 32, 0.0),) * 4          # 200 deg/s^2 at full output: cannot follow
+    log = simulate(net(config=CARD.replace(plants=weak)), seed=1)
+    res = _results(log)
+    assert res[5] == "fault: following error"               # the line
+    names = [e.binding_element.transition.name for e in log]
+    assert "Card Cycle'Trip Card 1" in names and names.index("Card Cycle'Trip Card 1") > names.index(SERVO)
+
+
+@pytest.mark.slow
+def test_i10_sets_the_servo_period():
+    cfg = CARD.replace(i10=3713707.0 * 2)                # 885.42 us
+    log = simulate(net(config=cfg), seed=1)
+    ticks = [int(e.time) for e in log if e.binding_element.transition.name == SERVO]
+    assert set(b - a for a, b in zip(ticks, ticks[1:])) <= {885, 886}
+    assert set(_results(log).values()) == {"done"}
