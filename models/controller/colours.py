@@ -21,6 +21,8 @@ SETUP      INT * REAL * REAL * REAL * POSE * QLIST      the host's validated set
 MODE       enum of :data:`~.config.MODES`               operating mode
 MOVING     CID * INT * STRING * POSE * INT * INT        the card's running segment: id, line,
                                                         start (counts), start time, duration
+LOG        list of STRING                               co-simulation: what the software card
+                                                        was sent
 MOTION     GOAL * INT                                   a move being streamed: next segment
 RESULT     CID * STRING                                 a command's outcome ("done", "unsafe
                                                         ...", "unreachable", "estop", "fault")
@@ -81,6 +83,7 @@ class ColourSets(NamedTuple):
     MODE: ColourSet
     STRING: ColourSet
     MOVING: ColourSet
+    LOG: ColourSet
 
 
 @functools.lru_cache(maxsize=2)
@@ -110,5 +113,6 @@ def colour_sets(timed: bool = False) -> ColourSets:
                             timed=t)
     MODE = colours.enum("MODE", *MODES, timed=t)
     MOVING = colours.product("MOVING", CID, colours.INT, colours.STRING, POSE, colours.INT, colours.INT, timed=t)
+    LOG = colours.list_of("LOG", colours.STRING, timed=t)
     return ColourSets(UNIT, BOOL, INT, CID, KIND, ARG, POSE, QLIST, CMD, SCRIPT, GOAL, MOTION,
-                      RESULT, REQ, RID, RESP, LAST, VARS, SETUP, MODE, STRING, MOVING)
+                      RESULT, REQ, RID, RESP, LAST, VARS, SETUP, MODE, STRING, MOVING, LOG)

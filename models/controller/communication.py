@@ -26,6 +26,12 @@ The untimed ``Deliver Response`` cancels the timer (consumes the ``Timer``
 token).  A timed token cannot be consumed before its time, so in the timed net
 the stale timer is removed when it falls due (``Expire Timer``).
 
+With ``config.cosim`` (:mod:`.cosim`) ``Deliver Request`` also sends the
+request through :class:`robot.pmac.PComm32` to a software card (its state is
+the transaction log on ``Card Log``) and keeps its reply on ``Card Reply``;
+``Deliver Response`` compares the net's card reply with it and puts a
+disagreement on ``Disagree`` (a place that must never be marked).
+
 Seeded fault ``lost_ack``: no ``Timeout`` -- the host waits forever for a
 response the link lost.
 
@@ -54,7 +60,7 @@ From PMAC   RESP    In         the card's responses
 from __future__ import annotations
 
 import cpn
-from cpn import colours, var
+from cpn import colours, ms, var
 
 from .colours import colour_sets
 from .config import Config
@@ -105,7 +111,21 @@ def module(config: Config, ctx: RobotContext) -> cpn.Module:
     m.arc(send, timer, (c, k, line), delay=tmo)
     m.arc(send, link, (c, k, line))
 
-    deliver = m.transition("Deliver Request")
+    if config.cosim:
+        from .cosim import SoftCard, agree
+
+        soft = ctx.soft_card()
+        log, log2, cr = var("log", cs.LOG), var("log2", cs.LOG), var("cr", colours.STRING)
+        card_log = m.place("Card Log", cs.LOG, init=[()])
+        card_reply = m.place("Card Reply", cs.RESP)
+        disagree = m.place("Disagree", cs.RESP)
+        deliver = m.transition("Deliver Request", code=lambda log, c, k, line: dict(
+            zip(("log2", "cr"), soft.deliver(log, c, k, line))), outputs=("log2", "cr"))
+        m.arc(card_log, deliver, log)
+        m.arc(deliver, card_log, log2)
+        m.arc(deliver, card_reply, (c, k, cr))
+    else:
+        deliver = m.transition("Deliver Request")
     m.arc(link, deliver, (c, k, line))
     m.arc(deliver, to_pmac, (c, k, line), delay=lat)
 
@@ -122,6 +142,9 @@ def module(config: Config, ctx: RobotContext) -> cpn.Module:
     m.arc(last, back, (c0, k0, s0))
     m.arc(back, last, (c, k, st))
     m.arc(back, response, (c, k, st), delay=lat)
+    if config.cosim:
+        m.arc(card_reply, back, (c, k, cr))
+        m.arc(back, disagree, lambda c, k, st, cr: ms() if agree(st, cr) else ms((c, k, f"net {st}, card {cr}")))
 
     lose_r = m.transition("Lose Response")
     m.arc(from_pmac, lose_r, (c, k, st))

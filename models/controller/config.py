@@ -66,7 +66,7 @@ import dataclasses
 from dataclasses import dataclass
 
 __all__ = ["Config", "POINTS", "HOME_Q", "VERIFY_SCRIPT", "EARLY_SCRIPT", "TIMED_SCRIPT", "VERIFY", "LOSSY", "EARLY", "TIMED", "FAULTS",
-           "KINDS", "PRESETS", "CARD", "SYSTEM_KINDS", "MOTION_KINDS", "MODES", "MODE_ALLOWS", "PARAMETERS", "allowed"]
+           "KINDS", "PRESETS", "CARD", "COSIM", "SYSTEM_KINDS", "MOTION_KINDS", "MODES", "MODE_ALLOWS", "PARAMETERS", "allowed"]
 
 #: Command kinds understood by the HMI.
 KINDS = ("param", "line", "arc", "joint", "jog", "teach", "replay", "grip",
@@ -103,7 +103,7 @@ VMAX, AMAX, LIMIT, TOOL, FRAME = 1, 2, 3, 4, 5
 #: Seeded faults (``None`` is the correct design).
 FAULTS = (None, "lost_ack", "no_safety", "buffer_overflow", "naive_dedup",
           "no_homing_check", "no_mode_check", "no_interlock", "no_fault_latch", "no_param_check",
-          "no_kill")
+          "no_kill", "no_rotary")
 
 #: Taught Cartesian points for the SCARA, ``(x, y, z)`` in mm, tool pointing
 #: down (roll = pi).  Index 3 is out of reach (r = 700 > 600), index 4 is
@@ -203,6 +203,7 @@ class Config:
     following_error: bool = True     #: the PMAC may raise one following-error fault
     z_min: float = 200.0             #: workspace: table height
     fault: str | None = None         #: seeded design fault, one of FAULTS
+    cosim: bool = False              #: the link also drives a software PMAC card (robot.pmac) and compares
     card_cycle: bool = False         #: timed: the card's servo / motion-program / PLC interrupts
     i10: float = 3713707.0           #: PMAC I10, servo interrupt time (1/8388608 ms): 442.71 us
     plants: tuple[tuple[float, ...], ...] = ()   #: per axis (max_accel, time_constant, resolution, bias)
@@ -271,5 +272,11 @@ CARD = TIMED.replace(card_cycle=True, script=(
     ("power", ()), ("home", ()), ("mode", (AUTO,)), ("param", (100,)), ("line", (1,)), ("grip", (1,)),
     ("shutdown", ())))
 
+#: Co-simulation: the verification script against the software PMAC card (:mod:`.cosim`);
+#: no losses (the software card has no duplicate detection), no E-stop or following error
+#: (abstractions the software card does not produce).
+COSIM = VERIFY.replace(cosim=True, max_losses=0, estop=False, following_error=False)
+
 PRESETS["timed"] = TIMED
+PRESETS["cosim"] = COSIM
 PRESETS["card"] = CARD

@@ -79,6 +79,14 @@ class RobotContext:
         self.pmac_line = functools.lru_cache(maxsize=None)(self._pmac_line)
         self.parse_line = functools.lru_cache(maxsize=None)(self._parse_line)
 
+    def soft_card(self) -> "object":
+        """The co-simulation's software cards (:class:`.cosim.SoftCard`), one per context."""
+        if getattr(self, "_soft", None) is None:
+            from .cosim import SoftCard
+
+            self._soft = SoftCard(self.config)
+        return self._soft
+
     # -- units ---------------------------------------------------------------
     def to_model(self, q: tuple[float, ...]) -> np.ndarray:
         """Token joint values (deg / mm) to the arm's (rad / mm)."""

@@ -33,6 +33,8 @@ fault_latched   every fault of the card ends latched on the host (``AF``),
 params_checked  no parameter outside the card's own bounds ever reaches the
                 card (every parameter used was validated)
 shutdown        a finished run leaves the motors killed
+agrees          (co-simulation only) the software PMAC card (``robot.pmac``)
+                answers every request as the net's card does
 ==============  ===========================================================
 
 The per-request and per-command properties quantify over a finite set of
@@ -114,6 +116,7 @@ FAULT_BREAKS: dict[str, str] = {
     "safe": "no_safety", "buffer": "buffer_overflow", "stored_once": "naive_dedup",
     "homed_motion": "no_homing_check", "mode_motion": "no_mode_check", "fault_stop": "no_interlock",
     "fault_latched": "no_fault_latch", "params_checked": "no_param_check", "shutdown": "no_kill",
+    "agrees": "no_rotary",
 }
 #: What a bounded-loss configuration declares (``stored_once`` is added with ``early_timeout``).
 BOUNDED_NAMES = ("terminal", "can_finish", "finishes", "safe", "buffer", "can_ack", "acknowledged",
@@ -233,6 +236,8 @@ def properties(config: "Config | int | None" = None, ctx: Optional["RobotContext
     if config.max_losses is None:
         for name in AF_NAMES:
             del props[name]
+    if config.cosim:
+        props["agrees"] = 'AG not marked("Communication\'Disagree 1")'
     if config.early_timeout:
         props["stored_once"] = f"forall (c, k) in {_values(k for k in ids if k[1] >= 0)}: " + STORED_ONCE
     return props

@@ -65,3 +65,37 @@ def test_i10_sets_the_servo_period():
     ticks = [int(e.time) for e in log if e.binding_element.transition.name == SERVO]
     assert set(b - a for a, b in zip(ticks, ticks[1:])) <= {885, 886}
     assert set(_results(log).values()) == {"done"}
+
+
+# -- co-simulation with the software card (models/controller/cosim.py) ------------------------------
+
+def test_cosimulation_agrees_with_the_software_card():
+    from analysis import state_space
+    from analysis.ctl import check
+
+    n = net(preset="cosim")
+    ss = state_space(n)
+    assert ss.status == "Full" and "agrees" in n.properties
+    for name, f in n.properties.items():
+        assert check(ss, f).holds, name
+    log = n.place_index("Communication'Card Log 1")
+    ends = {v for d in ss.dead_markings() for v in ss.state(d).marking[log].distinct()}
+    sent = max(ends, key=len)
+    assert any(t.startswith("&1OPENROT\nTM") for t in sent) and "??" in sent and "#1K#2K#3K#4K" in sent
+
+
+def test_a_start_up_without_rotary_buffer_is_caught_only_by_the_software_card():
+    from analysis import state_space
+    from analysis.ctl import check
+
+    n = net(preset="cosim", fault="no_rotary")
+    ss = state_space(n)
+    r = check(ss, n.properties["agrees"])
+    assert not r.holds and r.path
+    s = n.initial_state
+    for be in r.path:
+        s = n.fire(s, be)
+    (c, k, why), = list(n.tokens(s, "Communication'Disagree 1").distinct())
+    assert k >= 0 and why == "net ok, card ERR003"          # OPEN ROT refused: no rotary buffer
+    others = {name: f for name, f in n.properties.items() if name != "agrees"}
+    assert all(check(ss, f).holds for f in others.values())  # the net's own card model sees nothing
