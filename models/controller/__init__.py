@@ -37,11 +37,11 @@ from typing import Mapping, Optional
 
 import cpn
 
-from .config import CARD, COSIM, EARLY, FAULTS, LOSSY, PRESETS, TIMED, VERIFY, Config
+from .config import CARD, COSIM, EARLY, HP6, LOOKAHEAD, FAULTS, LOSSY, PRESETS, TIMED, VERIFY, Config
 from .context import RobotContext
 from .top import MODULES, build
 
-__all__ = ["net", "timed_net", "make_config", "Config", "VERIFY", "LOSSY", "EARLY", "TIMED", "CARD", "COSIM", "FAULTS",
+__all__ = ["net", "timed_net", "make_config", "Config", "VERIFY", "LOSSY", "EARLY", "TIMED", "CARD", "COSIM", "HP6", "LOOKAHEAD", "FAULTS",
            "PRESETS", "MODULES", "RobotContext", "build"]
 
 

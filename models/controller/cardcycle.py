@@ -141,7 +141,9 @@ def servo_axis(ax: tuple[float, ...], cmd: Optional[float], dt: float, closed: b
 
 def module(config: Config, ctx: RobotContext) -> cpn.Module:
     """The card-cycle subnet (timed)."""
-    from .pmac import CARD_LIMITS
+    from .pmac import CARD_ARMS
+
+    CARD_LIMITS = CARD_ARMS[config.arm][0]
 
     cs = colour_sets(True)
     m = cpn.Module("Card Cycle")

@@ -42,6 +42,7 @@ param      ``(speed %,)``      speed override (PMAC ``%`` online command)
 set        ``(p, values..)``   parameter ``PARAMETERS[p]`` (validated first)
 line       ``(point,)``        straight line to taught point ``point``
 arc        ``(via, end)``      arc from the current pose through ``via``
+polyline   ``(p1, p2, ...)``   straight lines through the points (look-ahead)
 joint      ``(point,)``        joint-space move to taught point
 jog        ``(axis, deg)``     jog joint ``axis`` (0-based) by ``deg``
 teach      ``()``              record the current pose in the teach file
@@ -63,20 +64,21 @@ Which kinds each mode allows is :data:`MODE_ALLOWS` (system commands,
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 
 __all__ = ["Config", "POINTS", "HOME_Q", "VERIFY_SCRIPT", "EARLY_SCRIPT", "TIMED_SCRIPT", "VERIFY", "LOSSY", "EARLY", "TIMED", "FAULTS",
-           "KINDS", "PRESETS", "CARD", "COSIM", "SYSTEM_KINDS", "MOTION_KINDS", "MODES", "MODE_ALLOWS", "PARAMETERS", "allowed"]
+           "KINDS", "PRESETS", "CARD", "COSIM", "HP6", "LOOKAHEAD", "SYSTEM_KINDS", "MOTION_KINDS", "MODES", "MODE_ALLOWS", "PARAMETERS", "allowed"]
 
 #: Command kinds understood by the HMI.
 KINDS = ("param", "line", "arc", "joint", "jog", "teach", "replay", "grip",
-         "power", "home", "mode", "reset", "shutdown", "set")
+         "power", "home", "mode", "reset", "shutdown", "set", "polyline")
 
 #: System-management commands (handled by the System module itself).
 SYSTEM_KINDS = ("power", "home", "mode", "reset", "shutdown")
 
 #: Commands that move the arm (need power, homing, no latched fault and the right mode).
-MOTION_KINDS = ("line", "arc", "joint", "jog", "replay")
+MOTION_KINDS = ("line", "arc", "joint", "jog", "replay", "polyline")
 
 #: Operating modes; ``mode (m,)`` selects ``MODES[m]``.  ``none`` after power-up.
 MODES = ("none", "auto", "teach", "jog", "replay")
@@ -86,7 +88,7 @@ AUTO, TEACH, JOG, REPLAY = 1, 2, 3, 4
 #: (:data:`SYSTEM_KINDS`, ``param``, ``set``, ``grip``).
 MODE_ALLOWS: dict[str, tuple[str, ...]] = {
     "none": (),
-    "auto": ("line", "arc", "joint"),
+    "auto": ("line", "arc", "joint", "polyline"),
     "teach": ("jog", "teach"),
     "jog": ("jog",),
     "replay": ("replay",),
@@ -188,7 +190,9 @@ class Config:
     """
 
     script: tuple[tuple[str, tuple[int, ...]], ...] = VERIFY_SCRIPT
+    arm: str = "scara"               #: "scara" (robot.arms.scara) or "hp6" (robot.arms.hp6)
     points: tuple[tuple[float, float, float], ...] = POINTS
+    attitudes: tuple[tuple[float, float, float], ...] = ()   #: RPY of each point (default: tool down)
     home_q: tuple[float, ...] = HOME_Q
     step_mm: float = 60.0            #: Cartesian segment length (paper: 8 mm)
     joint_segments: int = 2          #: segments of a joint-space move (0: every 8 ms sample)
@@ -216,6 +220,11 @@ class Config:
     timeout_us: int = 20_000         #: host retransmission timeout (timed net)
     vmax_deg: float = 90.0           #: joint speed limit for joint-space moves (deg/s, mm/s)
     amax_deg: float = 400.0          #: joint acceleration limit
+    lookahead: bool = False          #: Cartesian moves timed by robot.lookahead (ramps, corner speeds)
+    cart_amax_mm: float = 2000.0     #: Cartesian acceleration limit of the look-ahead, mm/s^2
+    corner_mm: float = 0.5           #: allowed corner deviation of the look-ahead, mm
+    blend: bool = False              #: joint moves through several points blended (no stops)
+    blend_deg: float = 2.0           #: allowed corner deviation of a joint-space blend, deg / mm
     vmax_hw_deg: float = 180.0       #: hardware joint speed limit (what ``set vmax`` may not exceed)
     amax_hw_deg: float = 1000.0      #: hardware joint acceleration limit (``set amax``)
     tool_max_mm: float = 150.0       #: longest tool ``set tool`` accepts
@@ -235,6 +244,8 @@ class Config:
                 raise ValueError(f"Config(script): unknown command kind {kind!r}; expected one of {KINDS}")
             if not isinstance(arg, tuple):
                 raise ValueError(f"Config(script): argument of {kind!r} must be a tuple, got {arg!r}")
+        if self.arm not in ("scara", "hp6"):
+            raise ValueError(f"Config(arm={self.arm!r}): expected 'scara' or 'hp6'")
         if self.card_cycle and not self.timed:
             raise ValueError("Config(card_cycle=True) needs timed=True: the card's interrupts are timed")
         if self.step_mm <= 0:
@@ -277,6 +288,28 @@ CARD = TIMED.replace(card_cycle=True, script=(
 #: (abstractions the software card does not produce).
 COSIM = VERIFY.replace(cosim=True, max_losses=0, estop=False, following_error=False)
 
+#: The six-axis Motoman HP6 (``robot.arms.hp6``): the paper's points A, B, C with the
+#: attitudes of ``robot.experiment``, a point out of reach and one below the table, the
+#: mastering pose as home; the verification script with the jog on the B axis (beyond its
+#: 45 deg limit from every pose the arm can be in).
+HP6_POINTS: tuple[tuple[float, float, float], ...] = (
+    (788.59, 0.152, 788.25), (853.25, 105.25, 860.25), (766.58, 188.58, 788.58),
+    (2000.0, 0.0, 500.0), (788.59, 0.152, 100.0))
+HP6_ATTITUDES: tuple[tuple[float, float, float], ...] = (
+    (math.pi, 0.0, 0.0), (math.pi, 0.0, 0.15), (math.pi, 0.0, 0.30), (math.pi, 0.0, 0.0), (math.pi, 0.0, 0.0))
+HP6 = VERIFY.replace(
+    arm="hp6", points=HP6_POINTS, attitudes=HP6_ATTITUDES, home_q=(0.0, -90.0, 0.0, 0.0, -90.0, 0.0),
+    script=tuple(("jog", (4, 150)) if kind == "jog" else (kind, arg) for kind, arg in VERIFY_SCRIPT))
+
+#: Look-ahead and blends (timed): the polyline A -> B -> C and back to A with the velocity
+#: look-ahead over its 8 mm segments, and a blended joint-space replay through two points.
+LOOKAHEAD = TIMED.replace(lookahead=True, blend=True, script=(
+    ("power", ()), ("home", ()), ("mode", (AUTO,)), ("param", (100,)), ("line", (0,)), ("mode", (TEACH,)),
+    ("teach", ()), ("mode", (AUTO,)), ("polyline", (1, 2)), ("mode", (TEACH,)), ("teach", ()),
+    ("mode", (AUTO,)), ("line", (1,)), ("mode", (REPLAY,)), ("replay", ()), ("shutdown", ())))
+
 PRESETS["timed"] = TIMED
+PRESETS["lookahead"] = LOOKAHEAD
+PRESETS["hp6"] = HP6
 PRESETS["cosim"] = COSIM
 PRESETS["card"] = CARD

@@ -41,7 +41,8 @@ from robot.kinematics import xyzrpy_to_pose
 from robot.transforms import transl
 from robot.errors import RobotError
 from robot.jointpath import cartesian_to_joint
-from robot.path import arc_path, line_path
+from robot.lookahead import plan_polyline
+from robot.path import arc_path, line_path, polyline_path
 from robot.pmac.program import parse_program_line
 from robot.trajectory import lspb
 
@@ -69,7 +70,12 @@ class RobotContext:
 
     def __init__(self, config: Config) -> None:
         self.config = config
-        self.arm = scara()
+        if config.arm == "hp6":
+            from robot.arms import hp6
+
+            self.arm = hp6()
+        else:
+            self.arm = scara()
         self.revolute = np.array([bool(r) for r in self.arm.revolute])
         self.arm_for = functools.lru_cache(maxsize=None)(self._arm_for)
         self.ik_point = functools.lru_cache(maxsize=None)(self._ik_point)
@@ -99,10 +105,13 @@ class RobotContext:
         return _round(np.where(self.revolute, np.degrees(q), q))
 
     def point_pose(self, i: int, frame: tuple[float, ...] = (0.0, 0.0, 0.0)) -> np.ndarray:
-        """Pose of taught point ``i`` in the user frame offset by ``frame``: tool pointing down."""
+        """Pose of taught point ``i`` in the user frame offset by ``frame``: its attitude
+        (``config.attitudes``; default tool pointing down, RPY ``(pi, 0, 0)``)."""
         x, y, z = self.config.points[i]
         fx, fy, fz = frame
-        return xyzrpy_to_pose([x + fx, y + fy, z + fz, math.pi, 0.0, 0.0])
+        att = self.config.attitudes
+        r, p, yw = att[i] if i < len(att) else (math.pi, 0.0, 0.0)
+        return xyzrpy_to_pose([x + fx, y + fy, z + fz, r, p, yw])
 
     def _arm_for(self, tool: float) -> "object":
         """The arm with a tool of length ``tool`` mm along its tool z axis."""
@@ -143,9 +152,19 @@ class RobotContext:
         at ``step_mm`` and the Cartesian period (nominal speed ``step / period``),
         each node solved by :func:`robot.jointpath.cartesian_to_joint`, each
         segment timed by the planner's ``path.segment_times``;
+        ``polyline``: :func:`robot.path.polyline_path` through the points;
         ``joint``/``jog``/``replay``: :func:`robot.trajectory.lspb` legs through
         ``qlist`` at the joint period.  The plan is at 100 %: the operator's
         speed override is applied by the card (``PMAC'Execute``), not here.
+
+        With ``config.lookahead`` a Cartesian move is timed by the velocity
+        look-ahead of :func:`robot.lookahead.plan_polyline` over its nodes
+        (forward and backward passes: it starts and ends at rest, slows at
+        corners to the ``corner_mm`` deviation limit, never exceeds the
+        nominal speed or ``cart_amax_mm``), passed to ``cartesian_to_joint(plan=)``;
+        with ``config.blend`` a joint-space move through several points is one
+        look-ahead plan in joint space (linear segments with parabolic blends:
+        it does not stop at the via points), sampled at the joint period.
         """
         c = self.config
         vmax, amax, tool, fx, fy, fz = self.limits(settings)
@@ -154,16 +173,28 @@ class RobotContext:
         period = c.cart_period_us / 1e6
         q0 = self.to_model(q_from)
         try:
-            if kind in ("line", "arc"):
+            if kind in ("line", "arc", "polyline"):
                 T0 = arm.fkine(q0)
                 if kind == "line":
                     path = line_path(T0, self.point_pose(arg[0], frame), step=c.step_mm, period=period)
-                else:
+                elif kind == "arc":
                     path = arc_path(T0, self.point_pose(arg[0], frame), self.point_pose(arg[1], frame),
                                     step=c.step_mm, period=period)
-                jp = cartesian_to_joint(arm, path, q0=q0)
+                else:
+                    path = polyline_path([T0] + [self.point_pose(i, frame) for i in arg], step=c.step_mm,
+                                         period=period)
+                if c.lookahead:
+                    plan = plan_polyline(path.positions, vmax=c.step_mm / period, amax=c.cart_amax_mm,
+                                         deviation=c.corner_mm)
+                    jp = cartesian_to_joint(arm, path, q0=q0, plan=plan)
+                    times = plan.segment_times
+                else:
+                    jp = cartesian_to_joint(arm, path, q0=q0)
+                    times = path.segment_times
                 return tuple((self.to_token(q), max(1, int(round(dt * 1e6))))
-                             for q, dt in zip(jp.q[1:], path.segment_times))
+                             for q, dt in zip(jp.q[1:], times))
+            if c.blend and len(qlist) > 1:
+                return self._blended(q_from, qlist, vmax, amax)
             segs: list[Segment] = []
             start = q0
             scale = np.where(self.revolute, math.pi / 180.0, 1.0)
@@ -183,6 +214,24 @@ class RobotContext:
             return tuple(segs)
         except RobotError:
             return None
+
+    def _blended(self, q_from: tuple[float, ...], qlist: tuple[tuple[float, ...], ...], vmax: float,
+                 amax: float) -> tuple[Segment, ...]:
+        """A joint-space move through ``qlist`` without stops: look-ahead over the joint polyline
+        (token units: the resultant speed and acceleration limited to ``vmax`` / ``amax``, the
+        minimum over the axes), corners blended within ``config.blend_deg``."""
+        c = self.config
+        pts = np.array([q_from] + list(qlist), float)
+        plan = plan_polyline(pts, vmax=vmax, amax=amax, deviation=c.blend_deg)
+        period = c.joint_period_us / 1e6
+        t, s, _, _ = plan.sample(period)
+        cum = np.concatenate([[0.0], np.cumsum(plan.lengths)])
+        q = np.array([np.interp(s, cum, pts[:, j]) for j in range(pts.shape[1])]).T
+        idx = np.arange(len(t))
+        if c.joint_segments > 0:
+            idx = np.unique(np.linspace(0, len(t) - 1, c.joint_segments * len(qlist) + 1).round().astype(int))
+        return tuple((_round(q[i]), max(1, int(round((t[i] - t[j]) * 1e6))))
+                     for j, i in zip(idx[:-1], idx[1:]))
 
     # -- safety check ---------------------------------------------------------
     def hardware_limits(self) -> tuple[tuple[float, float], ...]:

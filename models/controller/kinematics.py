@@ -42,7 +42,7 @@ from .context import RobotContext
 
 __all__ = ["module", "targets", "jog_target"]
 
-_CARTESIAN = ("line", "arc", "joint")
+_CARTESIAN = ("line", "arc", "joint", "polyline")
 
 
 def targets(ctx: RobotContext, kind: str, arg: tuple[int, ...], q: tuple[float, ...],

@@ -107,7 +107,7 @@ from .communication import seq
 from .config import Config
 from .context import RobotContext
 
-__all__ = ["module", "online", "CARD_LIMITS", "CARD_BOUNDS", "CardCheck", "CardParams"]
+__all__ = ["module", "online", "CARD_LIMITS", "CARD_ARMS", "CARD_BOUNDS", "CardCheck", "CardParams"]
 
 #: The card's soft limits (PMAC Ixx13 / Ixx14), restated from the reference's
 #: joint ranges of the SCARA, in token units (deg, deg, mm, deg).
@@ -115,6 +115,14 @@ CARD_LIMITS: tuple[tuple[float, float], ...] = ((-50.0, 50.0), (-88.0, 88.0), (0
 
 #: Which joints are revolute (their values are degrees on the card).
 _REVOLUTE = (True, True, False, True)
+
+#: The card's soft limits and revolute joints per arm (``Config.arm``), restated from the
+#: reference's joint ranges (the HP6's in this model's joint zero, ``robot.arms.hp6()``).
+CARD_ARMS: dict[str, tuple[tuple[tuple[float, float], ...], tuple[bool, ...]]] = {
+    "scara": (CARD_LIMITS, _REVOLUTE),
+    "hp6": (((-170.0, 170.0), (-180.0, 65.0), (-175.0, 250.0), (-180.0, 180.0), (-225.0, 45.0),
+             (-360.0, 360.0)), (True,) * 6),
+}
 
 #: The card's own bounds of the variables the host may set (restated, not the
 #: host's validation): item -> (lo, hi).  Motor items ``Ixx16`` (max program
@@ -138,9 +146,12 @@ class CardCheck:
     """
 
     def __init__(self, config: Config) -> None:
-        ref = scara()
+        from robot.arms import hp6
+
+        ref = hp6() if config.arm == "hp6" else scara()
+        self.limits, self.revolute = CARD_ARMS[config.arm]
         links = [link.replace(qlim=tuple(math.radians(v) for v in lim) if rev else lim)
-                 for link, lim, rev in zip(ref.links, CARD_LIMITS, _REVOLUTE)]
+                 for link, lim, rev in zip(ref.links, self.limits, self.revolute)]
         self.arm = SerialArm("pmac-card", links, "standard", base=ref.base, tool=ref.tool)
         self.z_min = config.z_min
         self.violation = functools.lru_cache(maxsize=None)(self._violation)
@@ -155,11 +166,11 @@ class CardCheck:
         return self._arms[tool]
 
     def _violation(self, q: tuple[float, ...], tool: float = 0.0) -> Optional[str]:
-        qm = np.array([math.radians(v) if rev else v for v, rev in zip(q, _REVOLUTE)])
+        qm = np.array([math.radians(v) if rev else v for v, rev in zip(q, self.revolute)])
         try:
             self.arm.check_limits(qm)
         except RobotError:
-            for j, (v, (lo, hi)) in enumerate(zip(q, CARD_LIMITS)):
+            for j, (v, (lo, hi)) in enumerate(zip(q, self.limits)):
                 if not lo - 1e-6 <= v <= hi + 1e-6:
                     return f"soft limit: joint {j + 1} = {v:g} outside [{lo:g}, {hi:g}]"
             return "soft limit"
@@ -176,8 +187,9 @@ class CardParams:
     lie within :data:`CARD_LIMITS`; the other items within :data:`CARD_BOUNDS`.
     """
 
-    def __init__(self, motors: int) -> None:
+    def __init__(self, motors: int, arm: str = "scara") -> None:
         self.motors = motors
+        self.limits = CARD_ARMS[arm][0]
         self.violation = functools.lru_cache(maxsize=None)(self._violation)
 
     def _violation(self, line: str) -> Optional[str]:
@@ -192,7 +204,7 @@ class CardParams:
             if kind == "I" and 1 <= n // 100 <= self.motors:
                 motor, item = n // 100, n % 100
                 if item in (13, 14):
-                    lo, hi = CARD_LIMITS[motor - 1] if motor <= len(CARD_LIMITS) else (-math.inf, math.inf)
+                    lo, hi = self.limits[motor - 1] if motor <= len(self.limits) else (-math.inf, math.inf)
                     if not lo * 1000 - 1e-6 <= v <= hi * 1000 + 1e-6:
                         return f"{name} = {v:g} outside [{lo * 1000:g}, {hi * 1000:g}]"
                     continue
@@ -256,7 +268,7 @@ def module(config: Config, ctx: RobotContext) -> cpn.Module:
     a, h = var("a", colours.BOOL), var("h", colours.BOOL)
 
     card = CardCheck(config)
-    params = CardParams(ctx.arm.n)
+    params = CardParams(ctx.arm.n, config.arm)
     lines = system_lines(ctx.arm.n)
     system = set(lines.values())
 

@@ -185,7 +185,7 @@ def request_ids(config: "Config", ctx: Optional["RobotContext"] = None) -> tuple
                 nxt.add((q, f + (q,), s))
                 continue
             ps = settings.planning(s)
-            if kind in ("line", "arc", "joint"):
+            if kind in ("line", "arc", "joint", "polyline"):
                 t = targets(ctx, kind, arg, q, ps)
                 goal = None if t is None else (kind, q, arg, t if kind == "joint" else (), ps)
             elif kind == "jog":

@@ -99,3 +99,63 @@ def test_a_start_up_without_rotary_buffer_is_caught_only_by_the_software_card():
     assert k >= 0 and why == "net ok, card ERR003"          # OPEN ROT refused: no rotary buffer
     others = {name: f for name, f in n.properties.items() if name != "agrees"}
     assert all(check(ss, f).holds for f in others.values())  # the net's own card model sees nothing
+
+
+# -- look-ahead, blends and the HP6 --------------------------------------------------------------
+
+def test_lookahead_ramps_and_slows_at_corners_blends_pass_via_points():
+    import numpy as np
+
+    from models.controller import LOOKAHEAD, TIMED, settings
+    from robot.lookahead import plan_polyline
+
+    ctx, flat = RobotContext(LOOKAHEAD), RobotContext(TIMED)
+    ps = settings.planning(settings.default(ctx))
+    A = ctx.ik_point(0, LOOKAHEAD.home_q)
+    ahead = [dt for _, dt in ctx.plan("polyline", A, (1, 2), (), ps)]
+    const = [dt for _, dt in flat.plan("polyline", A, (1, 2), (), ps)]
+    assert len(ahead) == len(const)
+    assert ahead[0] > 2 * const[0] and ahead[-1] > 2 * const[-1]          # from rest, to rest
+    corner = int(np.argmax(ahead[2:-2])) + 2                               # the slowest inner segment
+    assert ahead[corner] > const[corner] and min(ahead) >= min(const)     # B: a corner, slowed
+    # a blended replay through A and back does not stop at A: one plan is faster than two from rest
+    C = ctx.plan("polyline", A, (1, 2), (), ps)[-1][0]
+    blended = sum(dt for _, dt in ctx.plan("replay", C, (), (A, C), ps))
+    legs = sum(plan_polyline(np.array(pts), vmax=ps[0], amax=ps[1]).duration for pts in ((C, A), (A, C)))
+    assert blended < legs * 1e6
+
+
+@pytest.mark.slow
+def test_lookahead_configuration_runs():
+    log = simulate(net(preset="lookahead"), seed=1)
+    assert set(_results(log).values()) == {"done"}
+    m = measures(log)
+    assert m.underruns == 0 and m.cycle_mean_cart > 34_000
+
+
+def test_hp6_builds_with_six_axes():
+    from models.controller import HP6
+
+    n = net(preset="hp6")
+    ctx = RobotContext(HP6)
+    assert ctx.arm.n == 6 and ctx.pmac_line(HP6.home_q).count("C") == 1
+    assert ctx.ik_point(3, HP6.home_q) is None                      # out of reach
+    q_b = ctx.ik_point(1, HP6.home_q)
+    assert q_b is not None and ctx.check(q_b) is None
+    assert n.place("PMAC'Unhomed Motion 1") is not None
+
+
+@pytest.mark.slow
+def test_hp6_configuration_verified():
+    from analysis import dead_markings, state_space
+    from analysis.ctl import check
+
+    n = net(preset="hp6")
+    ss = state_space(n)
+    assert ss.status == "Full"
+    for name, f in n.properties.items():
+        assert check(ss, f).holds, name
+    log = n.place_index("HMI'Log 1")
+    texts = {why for d in dead_markings(ss) for _, why in ss.state(d).marking[log].distinct()}
+    assert any("hp6 joint 5" in t for t in texts)                   # the jog of the B axis
+    assert any(t.startswith("unreachable") for t in texts)
