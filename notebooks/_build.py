@@ -853,9 +853,11 @@ def cycle_performance() -> list[tuple[str, str]]:
 
 The **timed configuration** of the controller (`controller.timed_net()`) runs the paper's
 interpolation: Cartesian steps of at most 8 mm per 35 ms period, joint-space moves every 8 ms, a one-way PComm32
-latency of 2 ms, a PMAC reply after one servo period (442 µs) and an 8-segment rotary buffer.
-Time is in **integer microseconds**.  The script is a working cycle: arc A→B→C, teach, line
-C→A, joint move A→B, grip, replay.
+latency of 2 ms plus an exponential jitter of mean 0.5 ms, a host processing delay uniform on
+0..1 ms, a PMAC reply at its next servo interrupt (one to two periods of 442 µs) and an
+8-segment rotary buffer (`models.controller.timing` documents the distributions).
+Time is in **integer microseconds**.  The script is a working cycle: power, homing, automatic
+mode, arc A→B→C, teach, line C→A, joint move A→B, grip, replay, shutdown.
 
 We simulate it with monitors, replicate the run, compute confidence intervals, and ask a what-if
 question: *how much link latency can stop-and-wait streaming take before the PMAC buffer runs dry?*
@@ -931,9 +933,10 @@ display(fig)
 (fresh monitors each run), and `performance_report` gives the mean of every statistic with
 90/95/99 % Student-t confidence intervals — CPN Tools' performance report.
 
-The timed configuration has no random delays: the only randomness is the interleaving of
-independent events at the same model time, which does not change the timing.  So the runs agree
-and the half widths are 0 — a useful check that the measures do not depend on the seed.
+The link and host delays are random, so the round trip and the buffer level vary from run to run
+and their intervals have a width.  The segment cycle time does not: while the buffer has
+segments the card runs each for its `TM` time, whatever the host does — the buffer absorbs the
+jitter.  Only underruns (section 3) make the cycle time depend on the link.
 """),
         code("""
 reps = replicate(net, 4, engine_monitors, seed=7)
@@ -963,6 +966,15 @@ import matplotlib.pyplot as plt
 fig = cm.plot_what_if(study)
 display(fig)
 plt.close(fig)
+"""),
+        md("""
+The same study from the command line is `python -m models.controller.experiments cycle`, which
+runs `cpn simulate models.controller:timed_net --replications 20` and reads the cycle time, buffer
+level, round trip and underruns with their confidence intervals from the simulation report:
+"""),
+        code("""
+from models.controller import experiments
+print(experiments.cycle(replications=4).text())
 """),
         md("""
 Up to 2 ms the 8-segment buffer hides the link: no underruns, each segment takes exactly its

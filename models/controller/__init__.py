@@ -28,7 +28,7 @@ configuration (``cpn.Net(properties=...)``), which ``cpn report`` checks.
 
 >>> n = net()
 >>> n.name, len(n.transitions), n.place("PMAC'Buffer 1").name
-('RobotController', 57, "PMAC'Buffer 1")
+('RobotController', 59, "PMAC'Buffer 1")
 """
 
 from __future__ import annotations

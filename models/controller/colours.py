@@ -23,6 +23,7 @@ MOVING     CID * INT * STRING * POSE * INT * INT        the card's running segme
                                                         start (counts), start time, duration
 LOG        list of STRING                               co-simulation: what the software card
                                                         was sent
+FILE       STRING * QLIST                               the teach file: its name, its positions
 MOTION     GOAL * INT                                   a move being streamed: next segment
 RESULT     CID * STRING                                 a command's outcome ("done", "unsafe
                                                         ...", "unreachable", "estop", "fault")
@@ -84,6 +85,7 @@ class ColourSets(NamedTuple):
     STRING: ColourSet
     MOVING: ColourSet
     LOG: ColourSet
+    FILE: ColourSet
 
 
 @functools.lru_cache(maxsize=2)
@@ -114,5 +116,6 @@ def colour_sets(timed: bool = False) -> ColourSets:
     MODE = colours.enum("MODE", *MODES, timed=t)
     MOVING = colours.product("MOVING", CID, colours.INT, colours.STRING, POSE, colours.INT, colours.INT, timed=t)
     LOG = colours.list_of("LOG", colours.STRING, timed=t)
+    FILE = colours.product("FILE", colours.STRING, QLIST, timed=t)
     return ColourSets(UNIT, BOOL, INT, CID, KIND, ARG, POSE, QLIST, CMD, SCRIPT, GOAL, MOTION,
-                      RESULT, REQ, RID, RESP, LAST, VARS, SETUP, MODE, STRING, MOVING, LOG)
+                      RESULT, REQ, RID, RESP, LAST, VARS, SETUP, MODE, STRING, MOVING, LOG, FILE)

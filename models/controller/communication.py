@@ -89,7 +89,12 @@ def module(config: Config, ctx: RobotContext) -> cpn.Module:
     """The communication module (PComm32 link)."""
     cs = colour_sets(config.timed)
     timed = config.timed
-    lat = config.latency_us if timed else None
+    if timed:
+        from .timing import link_delay
+
+        lat = lambda: link_delay(config.latency_us, config.jitter_us)  # noqa: E731
+    else:
+        lat = None
     tmo = config.timeout_us if timed else None
     bounded = config.max_losses is not None
     m = cpn.Module("Communication")

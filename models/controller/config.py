@@ -47,6 +47,7 @@ joint      ``(point,)``        joint-space move to taught point
 jog        ``(axis, deg)``     jog joint ``axis`` (0-based) by ``deg``
 teach      ``()``              record the current pose in the teach file
 replay     ``()``              replay the teach file (joint space)
+load       ``(i,)``            load the teach file ``teach_files[i]``
 grip       ``(0|1,)``          open / close the gripper (PMAC PLC, ``M1``)
 =========  ==================  ===========================================
 
@@ -72,7 +73,7 @@ __all__ = ["Config", "POINTS", "HOME_Q", "VERIFY_SCRIPT", "EARLY_SCRIPT", "TIMED
 
 #: Command kinds understood by the HMI.
 KINDS = ("param", "line", "arc", "joint", "jog", "teach", "replay", "grip",
-         "power", "home", "mode", "reset", "shutdown", "set", "polyline")
+         "power", "home", "mode", "reset", "shutdown", "set", "polyline", "load")
 
 #: System-management commands (handled by the System module itself).
 SYSTEM_KINDS = ("power", "home", "mode", "reset", "shutdown")
@@ -141,9 +142,10 @@ VERIFY_SCRIPT: tuple[tuple[str, tuple[int, ...]], ...] = (
     ("jog", (0, 60)),        # 16 joint 1 by +60 deg: from B (4.63) beyond +-50 -> unsafe;
                              #    from HOME (-15.77, after a fault on command 6) 44.23: safe
     ("mode", (REPLAY,)),     # 17 replay mode
-    ("replay", ()),          # 18 back to B (joint space)
-    ("grip", (1,)),          # 19 close the gripper
-    ("shutdown", ()),        # 20 kill the motors, power off
+    ("load", (1,)),          # 18 a corrupt teach file: "teach file error", the taught one is kept
+    ("replay", ()),          # 19 back to B (joint space, the file read back with robot.teach.load)
+    ("grip", (1,)),          # 20 close the gripper
+    ("shutdown", ()),        # 21 kill the motors, power off
 )
 
 #: The operator's commands of the premature-timeout configuration (:data:`EARLY`):
@@ -193,6 +195,7 @@ class Config:
     arm: str = "scara"               #: "scara" (robot.arms.scara) or "hp6" (robot.arms.hp6)
     points: tuple[tuple[float, float, float], ...] = POINTS
     attitudes: tuple[tuple[float, float, float], ...] = ()   #: RPY of each point (default: tool down)
+    teach_files: tuple[str, ...] = ("cycle.json", "broken.json", "other_arm.json", "beyond_limits.json")
     home_q: tuple[float, ...] = HOME_Q
     step_mm: float = 60.0            #: Cartesian segment length (paper: 8 mm)
     joint_segments: int = 2          #: segments of a joint-space move (0: every 8 ms sample)
@@ -216,6 +219,9 @@ class Config:
     cart_period_us: int = 35_000     #: Cartesian interpolation period
     joint_period_us: int = 8_000     #: joint-space interpolation period
     latency_us: int = 2_000          #: one-way host <-> PMAC link latency
+    jitter_us: int = 0               #: mean of the exponential extra link delay (timing.py)
+    host_us: int = 0                 #: host processing delay before a send, uniform on [0, host_us]
+    servo_phase: bool = False        #: the card replies at its next servo interrupt (uniform phase)
     servo_period_us: int = 442       #: PMAC servo period (reply to a request)
     timeout_us: int = 20_000         #: host retransmission timeout (timed net)
     vmax_deg: float = 90.0           #: joint speed limit for joint-space moves (deg/s, mm/s)
@@ -274,7 +280,7 @@ PRESETS = {"verify": VERIFY, "lossy": LOSSY, "early": EARLY}
 #: The timed configuration (the paper's periods; no seeded faults, no E-stop).
 TIMED = Config(
     script=TIMED_SCRIPT, step_mm=8.0, joint_segments=0, buffer_size=8, max_losses=0,
-    estop=False, following_error=False, timed=True,
+    estop=False, following_error=False, timed=True, jitter_us=500, host_us=1000, servo_phase=True,
 )
 
 #: The card's own cycle (timed): servo interrupts every I10, motion program, PLC scan, with

@@ -85,6 +85,14 @@ class RobotContext:
         self.pmac_line = functools.lru_cache(maxsize=None)(self._pmac_line)
         self.parse_line = functools.lru_cache(maxsize=None)(self._parse_line)
 
+    def teach_files(self) -> "object":
+        """The teach files of this net (:class:`.teach.TeachFiles`: a temporary directory)."""
+        if getattr(self, "_teach", None) is None:
+            from .teach import TeachFiles
+
+            self._teach = TeachFiles(self)
+        return self._teach
+
     def soft_card(self) -> "object":
         """The co-simulation's software cards (:class:`.cosim.SoftCard`), one per context."""
         if getattr(self, "_soft", None) is None:

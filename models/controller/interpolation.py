@@ -86,7 +86,13 @@ def module(config: Config, ctx: RobotContext) -> cpn.Module:
     m.arc(motion, send, (g, k))
     m.arc(ready, send, None)
     m.arc(send, motion, lambda g, k: (g, k + 1))
-    m.arc(send, request, lambda g, k: (g[0], k, ctx.segment_line(g, k)))
+    if config.timed and config.host_us:
+        from .timing import host_delay
+
+        m.arc(send, request, lambda g, k: (g[0], k, ctx.segment_line(g, k)),
+              delay=lambda: host_delay(config.host_us))
+    else:
+        m.arc(send, request, lambda g, k: (g[0], k, ctx.segment_line(g, k)))
 
     acked = m.transition("Segment Acked", guard=lambda k, st: k >= 0 and st == "ok")
     m.arc(response, acked, (c, k, st))

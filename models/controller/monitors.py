@@ -62,21 +62,92 @@ _SERVO_TICK_US = 443   # one servo period (I10 = 442.71 us), rounded up
 
 
 def monitors(net: cpn.Net) -> list:
-    """The engine monitors ``cpn simulate models.controller:timed_net`` attaches:
-    the PMAC buffer level (time-weighted), segments executed, host requests
-    sent, and losses on the link.
+    """The engine monitors ``cpn simulate models.controller:timed_net`` attaches.
+
+    * ``Cartesian cycle (us)`` and ``joint cycle (us)`` -- the time between
+      the starts of consecutive segments of one move at the card
+      (``PMAC'Execute``, or ``Card Cycle'Motion Program`` with the card's own
+      cycle): the segment cycle time, for Cartesian segments (planned longer
+      than the joint period) and joint-space ones;
+    * ``round trip (us)`` -- a segment's ``Send`` to its ``Segment Acked`` on
+      the host;
+    * ``underrun`` -- per segment after the first of a move: 1 if it started
+      later than the previous one ended (the buffer ran dry), else 0 (its sum is
+      the number of underruns, its average their share);
+    * ``buffer level`` (time-weighted), ``segments executed``, ``requests sent``,
+      ``messages lost``.
+
+    Each call makes fresh monitors (replications do not share their state).
 
     >>> import models.controller as mc
-    >>> [m.name for m in monitors(mc.timed_net())]
-    ['buffer level', 'segments executed', 'requests sent', 'messages lost']
+    >>> [m.name for m in monitors(mc.timed_net())]  # doctest: +NORMALIZE_WHITESPACE
+    ['Cartesian cycle (us)', 'joint cycle (us)', 'round trip (us)', 'underrun', 'buffer level',
+     'segments executed', 'requests sent', 'messages lost']
     """
     from cpn.monitors import CountTransitionOccurrences, DataCollection, MarkingSize
 
-    return [MarkingSize("PMAC'Buffer 1", name="buffer level"),
-            CountTransitionOccurrences("PMAC'Execute", name="segments executed"),
-            CountTransitionOccurrences("Communication'Send", name="requests sent"),
+    names = {t.name for t in net.transitions}
+    execute = "PMAC'Execute 1" if "PMAC'Execute 1" in names else "Card Cycle'Motion Program 1"
+    tol = _SERVO_TICK_US if execute.startswith("Card Cycle") else 0
+    last: dict[str, tuple[int, int, int]] = {}          # "seg" -> (cid, start, duration)
+    override = [100.0]
+    sent: dict[tuple[int, int], int] = {}
+
+    def segment(be, state) -> "tuple[int, int, int] | None":
+        """(cycle time, underrun, previous duration) of the segment starting now, or None."""
+        b, t = be.binding, int(state.time)
+        if be.transition.name != execute:
+            if str(b.get("line", "")).startswith("%"):
+                override[0] = float(str(b["line"])[1:])
+            return None
+        dur = int(round(_tm_us(b["line"]) * 100 / override[0]))
+        prev = last.get("seg")
+        last["seg"] = (b["c"], t, dur)
+        if prev is None or prev[0] != b["c"] or b["k"] == 0:
+            return None
+        return t - prev[1], int(t > prev[1] + prev[2] + tol), prev[2]
+
+    cache: list = [None, None]        # the step's binding element (kept: its id stays unique), result
+
+    def seg_once(be, state):
+        if cache[0] is not be:
+            cache[0], cache[1] = be, segment(be, state)
+        return cache[1]
+
+    joint_us = 8_000        # segments planned at most this long are joint-space ones
+
+    def cart(be, state):
+        r = seg_once(be, state)
+        return None if r is None or r[2] <= joint_us else r[0]
+
+    def joint(be, state):
+        r = seg_once(be, state)
+        return None if r is None or r[2] > joint_us else r[0]
+
+    def underrun(be, state):
+        r = seg_once(be, state)
+        return None if r is None else r[1]
+
+    def round_trip(be, state):
+        b, t = be.binding, int(state.time)
+        if be.transition.name == "Communication'Send 1":
+            if b["k"] >= 0:
+                sent[(b["c"], b["k"])] = t
+            return None
+        t0 = sent.pop((b["c"], b["k"]), None)
+        return None if t0 is None else t - t0
+
+    on = [execute, "PMAC'Online Command 1"]
+    return [DataCollection("Cartesian cycle (us)", cart, transitions=on),
+            DataCollection("joint cycle (us)", joint, transitions=on),
+            DataCollection("round trip (us)", round_trip,
+                           transitions=["Communication'Send 1", "Interpolation'Segment Acked 1"]),
+            DataCollection("underrun", underrun, transitions=on),
+            MarkingSize("PMAC'Buffer 1", name="buffer level"),
+            CountTransitionOccurrences(execute, name="segments executed"),
+            CountTransitionOccurrences("Communication'Send 1", name="requests sent"),
             DataCollection("messages lost", lambda be, s: 1,
-                           transitions=["Communication'Lose Request", "Communication'Lose Response"])]
+                           transitions=["Communication'Lose Request 1", "Communication'Lose Response 1"])]
 
 
 def mean_ci(values: Sequence[float]) -> MeanCI:

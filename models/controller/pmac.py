@@ -239,7 +239,12 @@ def module(config: Config, ctx: RobotContext) -> cpn.Module:
 
     cs = colour_sets(config.timed)
     timed = config.timed
-    srv = config.servo_period_us if timed else None
+    if timed:
+        from .timing import reply_delay
+
+        srv = lambda: reply_delay(config.servo_period_us, config.servo_phase)  # noqa: E731
+    else:
+        srv = None
     m = cpn.Module("PMAC")
     request = m.place("Request", cs.REQ, port="in")
     response = m.place("Response", cs.RESP, port="out")

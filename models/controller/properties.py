@@ -68,7 +68,7 @@ AG (count("PMAC'Faulted 1", "") = 0 -> not occurs("PMAC'Execute"))
 >>> "finishes" in properties(LOSSY), "can_finish" in properties(LOSSY)
 (False, True)
 >>> print(p["answered"])
-forall c in {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20}: AG (not marked("HMI'Idle 1") and tokens("HMI'Log 1") = c - 1 -> AF occurs("HMI'Complete", c=c))
+forall c in {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21}: AG (not marked("HMI'Idle 1") and tokens("HMI'Log 1") = c - 1 -> AF occurs("HMI'Complete", c=c))
 >>> print(acknowledged_one(1, -2, "EF"))
 AG (count("Communication'Pending 1", (1, -2)) >= 1 -> EF count("Top'Host Response 1", (1, -2, _)) >= 1)
 """
@@ -160,8 +160,8 @@ def request_ids(config: "Config", ctx: Optional["RobotContext"] = None) -> tuple
     segments is ``(c, 0) .. (c, n-1)`` and ``(c, -1)``.
 
     >>> from models.controller.config import VERIFY
-    >>> [r for r in request_ids(VERIFY) if r[0] in (1, 3, 4, 19, 20)]   # command 3 is refused, but may be sent
-    [(1, -2), (3, -1), (3, 0), (3, 1), (3, 2), (3, 3), (4, -2), (19, -2), (20, -2)]
+    >>> [r for r in request_ids(VERIFY) if r[0] in (1, 3, 4, 20, 21)]   # command 3 is refused, but may be sent
+    [(1, -2), (3, -1), (3, 0), (3, 1), (3, 2), (3, 3), (4, -2), (20, -2), (21, -2)]
     """
     from . import settings
     from .context import RobotContext
@@ -183,6 +183,13 @@ def request_ids(config: "Config", ctx: Optional["RobotContext"] = None) -> tuple
                 continue
             if kind == "teach":
                 nxt.add((q, f + (q,), s))
+                continue
+            if kind == "load":
+                files = ctx.teach_files()
+                name = config.teach_files[arg[0]] if arg and 0 <= arg[0] < len(config.teach_files) else ""
+                loaded = files.read(name) if name else None
+                if loaded is not None:
+                    nxt.add((q, loaded, s))
                 continue
             ps = settings.planning(s)
             if kind in ("line", "arc", "joint", "polyline"):

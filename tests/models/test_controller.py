@@ -92,7 +92,12 @@ SYSTEM_FAULTS = [
 ]
 
 
-@pytest.mark.parametrize("fault, prop, shows", SYSTEM_FAULTS, ids=[f for f, _, _ in SYSTEM_FAULTS])
+_DEFAULT_SUITE = ("no_homing_check", "no_interlock")   # the other four run with -m slow (time budget)
+
+
+@pytest.mark.parametrize("fault, prop, shows", [
+    pytest.param(*case, marks=() if case[0] in _DEFAULT_SUITE else pytest.mark.slow) for case in SYSTEM_FAULTS],
+    ids=[f for f, _, _ in SYSTEM_FAULTS])
 def test_system_fault_breaks_its_property(fault, prop, shows):
     from models.controller.properties import FAULT_BREAKS
 
@@ -120,9 +125,10 @@ def test_refusals_and_rejections_in_the_logs(verified):
         assert len(lg) == len(VERIFY.script)
         assert lg[3] == "refused: not homed"                      # a line before homing
         assert lg[10].startswith("invalid parameter: amax = 5000")  # beyond the hardware
-        assert lg[20] == "done"                                    # shutdown
+        assert lg[18].startswith("teach file error: broken.json: not valid JSON")   # the corrupt file
+        assert lg[21] == "done"                                    # shutdown
     assert any(lg[14] == "refused: mode teach does not allow line" for lg in logs)
-    assert any(lg[18] == "refused: fault latched" for lg in logs)  # an E-stop during the jog
+    assert any(lg[19] == "refused: fault latched" for lg in logs)  # an E-stop during the jog
     assert all(lg[14] in ("refused: mode teach does not allow line", "refused: fault latched") for lg in logs)
 
 
@@ -365,3 +371,40 @@ def test_mean_ci_drops_missing_values():
     r = mean_ci([2.0, math.nan, 4.0, float("inf")])
     assert r.mean == 3.0 and r.n == 2 and r.missing == 2
     assert math.isnan(mean_ci([math.nan]).mean) and mean_ci([math.nan]).missing == 1
+
+
+def test_teach_files_are_real_robot_teach_files(verified):
+    import os
+
+    from robot.teach import load
+
+    n, ss = verified
+    f_place = n.place_index("Teach'File 1")
+    names = {name for d in dead_markings(ss) for name, _ in ss.state(d).marking[f_place].distinct()}
+    assert names and all(name.startswith("taught-") for name in names)   # the corrupt load kept the file
+    # the replay's goal is what the file on disk holds (robot.teach.load)
+    from models.controller.context import RobotContext
+    from models.controller.teach import TeachFiles
+
+    files = TeachFiles(RobotContext(VERIFY))
+    name = files.record(((4.63, 79.93, 137.0, 84.56),))
+    prog = load(os.path.join(files.directory, name))
+    assert prog.joints == 4 and files.read(name) == ((4.63, 79.93, 137.0, 84.56),)
+    errors = {f: files.error(f) for f in VERIFY.teach_files}
+    assert errors["cycle.json"] is None and len(files.read("cycle.json")) == 2
+    assert "not valid JSON" in errors["broken.json"]
+    assert "6 joints, but the arm has 4" in errors["other_arm.json"]
+    assert errors["beyond_limits.json"].startswith("teach file error: beyond_limits.json")
+
+
+def test_loading_teach_files_in_a_run():
+    from models.controller.config import REPLAY
+    from models.controller.monitors import simulate
+
+    script = (("power", ()), ("home", ()), ("mode", (REPLAY,)), ("load", (0,)), ("load", (2,)),
+              ("load", (3,)), ("replay", ()), ("shutdown", ()))
+    log = simulate(net(config=VERIFY.replace(script=script, estop=False, following_error=False)), seed=1)
+    res = {e.binding_element.binding["c"]: e.binding_element.binding["why"] for e in log
+           if e.binding_element.transition.name == "HMI'Complete 1"}
+    assert res[4] == "done" and res[5].startswith("teach file error") and res[6].startswith("teach file error")
+    assert res[7] == "done"                      # replays cycle.json: the bad loads kept it
