@@ -13,14 +13,18 @@ name                      what it runs
                           card, the FK of the actual motor positions every servo cycle)
 ``cycle``                 ``cpn simulate models.controller:timed_net --replications 20``: the
                           cycle time, buffer level, round trip and underruns with their
-                          confidence intervals, in the simulation report (``OUTDIR/cycle.json``)
+                          confidence intervals, in the simulation report (``OUTDIR/cycle.json``);
+                          then the same on a marginal link (3 ms one-way, ``--param
+                          latency_us=3000``: ``OUTDIR/cycle_3ms.json``), where the
+                          buffer starves now and then, so the joint cycle time and the
+                          underruns vary from run to run too
 ``calibration``           the distance-error calibration of the SCARA (:mod:`robot.calibration`):
                           identified parameter errors, positioning error before and after
 ========================  ====================================================================
 
 Each experiment is a function returning a result with a ``text()`` summary;
-with ``OUTDIR`` the figures (PNG) and reports are written there.  A
-notebook (``notebooks/06_experiments.ipynb``) runs them.
+with ``OUTDIR`` the figures (PNG) and reports are written there.  Notebook
+05 (``notebooks/05_cycle_performance.ipynb``) runs ``cycle``.
 
 The acceleration experiment, and how our servo model compares
 ---------------------------------------------------------------
@@ -50,7 +54,7 @@ from typing import Any, Optional, Sequence
 import numpy as np
 
 __all__ = ["accelerations", "line_arc", "cycle", "calibration", "EXPERIMENTS", "main", "PAPER_MAX_ACCEL",
-           "axis_card"]
+           "MARGINAL_LATENCY_US", "axis_card"]
 
 #: The paper's measured single-axis maximum accelerations, deg/s^2 (S, L, U, R).
 PAPER_MAX_ACCEL = {"S": 450.25, "L": 287.69, "U": 396.58, "R": 388.36}
@@ -261,6 +265,10 @@ def line_arc(period: float = 0.040) -> LineArcResult:
 
 # -- cycle ------------------------------------------------------------------------------------
 
+#: A one-way link latency at which joint-space streaming at 8 ms starves now and then (us).
+MARGINAL_LATENCY_US = 3000
+
+
 @dataclass
 class CycleResult:
     """The measures of ``cpn simulate ... --replications N`` read from its JSON report."""
@@ -285,7 +293,8 @@ def cycle(replications: int = 20, seed: int = 1, latency_us: Optional[int] = Non
     import tempfile
 
     out = outdir or tempfile.mkdtemp(prefix="controller-cycle-")
-    path_json = os.path.join(out, "cycle.json")
+    stem = "cycle" if latency_us is None else f"cycle_{int(latency_us) / 1000:g}ms"
+    path_json = os.path.join(out, stem + ".json")
     args = ["models.controller:timed_net", "--replications", str(replications), "--seed", str(seed),
             "--no-progress"]
     if latency_us is not None:
@@ -295,7 +304,8 @@ def cycle(replications: int = 20, seed: int = 1, latency_us: Optional[int] = Non
     root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     env["PYTHONPATH"] = root + os.pathsep + env.get("PYTHONPATH", "")
     subprocess.run(cmd + ["--report", path_json], check=True, env=env, capture_output=True, text=True)
-    data = json.loads(open(path_json).read())
+    with open(path_json) as f:
+        data = json.load(f)
     want = {"Cartesian cycle (us)": "average", "joint cycle (us)": "average", "round trip (us)": "average",
             "underrun": "sum", "buffer level": "average"}
     measures = {}
@@ -382,7 +392,14 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     name, outdir = args[0], (args[1] if len(args) > 1 else None)
     if outdir:
         os.makedirs(outdir, exist_ok=True)
-    result = cycle(outdir=outdir) if name == "cycle" else EXPERIMENTS[name]()
+    if name == "cycle":
+        result = cycle(outdir=outdir)
+        print(result.text())
+        print(f"\nthe same on a marginal link ({MARGINAL_LATENCY_US / 1000:g} ms one-way): the buffer starves "
+              "now and then")
+        print(cycle(latency_us=MARGINAL_LATENCY_US, outdir=outdir).text())
+        return 0
+    result = EXPERIMENTS[name]()
     print(result.text())
     if outdir and hasattr(result, "figure"):
         path = os.path.join(outdir, f"{name}.png")

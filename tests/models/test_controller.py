@@ -92,12 +92,7 @@ SYSTEM_FAULTS = [
 ]
 
 
-_DEFAULT_SUITE = ("no_homing_check", "no_interlock")   # the other four run with -m slow (time budget)
-
-
-@pytest.mark.parametrize("fault, prop, shows", [
-    pytest.param(*case, marks=() if case[0] in _DEFAULT_SUITE else pytest.mark.slow) for case in SYSTEM_FAULTS],
-    ids=[f for f, _, _ in SYSTEM_FAULTS])
+@pytest.mark.parametrize("fault, prop, shows", SYSTEM_FAULTS, ids=[f for f, _, _ in SYSTEM_FAULTS])
 def test_system_fault_breaks_its_property(fault, prop, shows):
     from models.controller.properties import FAULT_BREAKS
 

@@ -43,3 +43,8 @@ def test_cycle_runs_cpn_simulate_with_replications(tmp_path):
     mean, hw = r.measures["round trip (us) [average]"]
     assert 4_000 < mean < 40_000 and hw > 0                            # stochastic: a real interval
     assert r.measures["underrun [sum]"][0] == 0
+    # a marginal link: the buffer starves now and then, the joint cycle stretches
+    m = ex.cycle(replications=3, latency_us=ex.MARGINAL_LATENCY_US, outdir=str(tmp_path)).measures
+    assert (tmp_path / "cycle_3ms.json").exists()
+    assert m["underrun [sum]"][0] > 0 and m["joint cycle (us) [average]"][0] > 8_000
+    assert m["Cartesian cycle (us) [average]"][0] == pytest.approx(r.measures["Cartesian cycle (us) [average]"][0])
