@@ -69,6 +69,8 @@ def make_config(fault: Optional[str] = None, timed: bool = False, buffer_size: O
 
     >>> make_config().max_losses, make_config(max_losses=None).max_losses, make_config(max_losses=2).max_losses
     (1, None, 2)
+    >>> make_config(config=VERIFY.replace(fault="no_kill")).fault, make_config(preset="early").fault
+    ('no_kill', None)
     """
     if isinstance(fault, str) and fault.lower() in ("none", ""):
         fault = None
@@ -86,7 +88,7 @@ def make_config(fault: Optional[str] = None, timed: bool = False, buffer_size: O
                if v is not None}
     if max_losses is not UNSET:
         changes["max_losses"] = max_losses
-    if fault is None:
+    if fault is None and config is None:       # a Config given as is keeps its own fault
         changes["fault"] = None
     if timed and not base.timed:
         changes["timed"] = True

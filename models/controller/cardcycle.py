@@ -25,8 +25,12 @@ only, :data:`~.config.CARD`): instead of ``Execute`` taking a segment's
 * **PLC scan** every ``I8 + 1`` servo periods (the card's real-time
   interrupt, I8 = 2): copies ``M1`` to the gripper output and checks the limit
   switches (an axis beyond the hardware ranges, :data:`.pmac.CARD_LIMITS`,
-  trips the card).  The E-stop interlock stays hard-wired (``PMAC'E-Stop
-  Interlock`` acts at once).
+  trips the card).  The E-stop interlock is part of the scan too: a scan
+  that finds the E-stop input set (``E-Stop Scan``, which takes the scan's
+  place, with priority) kills the motors, flushes the buffer, stops the
+  running segment, drops ``Home Complete`` and faults the card (``estop``),
+  so the card reacts within ``I8 + 1`` servo periods of the press (seeded
+  fault ``no_interlock``: the scan only sets the fault).
 * ``Trip`` (following error, limit switch) kills the motors, flushes the
   buffer and faults the card, as the untimed ``Following Error`` does.
 
@@ -49,6 +53,8 @@ Gripper       INT     I/O        the gripper output
 In Motion     MOVING  I/O        the running segment (``??`` waits for it)
 In Position   BOOL    I/O        every axis within the in-position band
                                  (Ixx28) and at rest: ``??`` waits for it
+E-Stop        UNIT    I/O        the E-stop input (read by the PLC scan)
+Home Complete BOOL    I/O        the axes are homed (an E-stop drops it)
 ============  ======  =========  =========================================
 
 >>> round(servo_period_us(3713707.0), 2)
@@ -156,6 +162,8 @@ def module(config: Config, ctx: RobotContext) -> cpn.Module:
     gripper = m.place("Gripper", cs.INT, port="io")
     moving = m.place("In Motion", cs.MOVING, port="io")
     inpos = m.place("In Position", cs.BOOL, port="io")
+    estop = m.place("E-Stop", cs.UNIT, port="io")
+    homed = m.place("Home Complete", cs.BOOL, port="io")
     clock = m.place("Servo Clock", cs.INT, init=[1])
     plc_clock = m.place("PLC Clock", cs.INT, init=[1])
     axes = m.place("Axes", cs.QLIST, init=[tuple(axis_state(q) for q in config.home_q)])
@@ -264,6 +272,26 @@ def module(config: Config, ctx: RobotContext) -> cpn.Module:
     m.arc(plc, plc_clock, lambda n: n + I8 + 1,
           delay=lambda n: tick_time(n + I8 + 1, period) - tick_time(n, period))
     m.arc(plc, trip, lambda ax: ms(limit_switch(ax)) if limit_switch(ax) else ms())
+
+    # the E-stop input, read by the same scan: at a scan that finds it set (and the card not yet
+    # faulted by it) this transition takes the scan's place
+    scan_clock = lambda n: n + I8 + 1  # noqa: E731
+    estop_scan = m.transition("E-Stop Scan", guard=lambda f: f != "estop", priority=cpn.P_HIGH)
+    m.arc(estop, estop_scan, None, both=True)
+    m.arc(plc_clock, estop_scan, n)
+    m.arc(estop_scan, plc_clock, scan_clock, delay=lambda n: tick_time(n + I8 + 1, period) - tick_time(n, period))
+    m.arc(faulted, estop_scan, f)
+    m.arc(estop_scan, faulted, "estop")
+    if config.fault != "no_interlock":
+        h = var("h", cs.BOOL)
+        m.arc(amps, estop_scan, a)
+        m.arc(homed, estop_scan, h)
+        m.arc(estop_scan, amps, False)
+        m.arc(estop_scan, homed, False)
+        m.reset(buffer, estop_scan)
+        m.reset(free, estop_scan)
+        m.reset(moving, estop_scan)
+        m.arc(estop_scan, free, ms(*[()] * config.buffer_size))
 
     tripped = m.transition("Trip Card", priority=cpn.P_HIGH)
     m.arc(trip, tripped, why)

@@ -205,6 +205,8 @@ class Config:
     retransmits: int = 1             #: premature timeouts allowed in a run (early_timeout)
     estop: bool = True               #: the operator may press the emergency stop once
     estop_window: tuple[int, ...] | None = None  #: commands during which it may be pressed (None: any time)
+    estop_at_us: int | None = None   #: timed: the button can be pressed from this model time on
+                                     #: (its token's timestamp), so the press comes mid-run
     shared_faults: bool = False      #: one fault per run: the E-stop press and the following error
                                      #: share one budget token (fusion set ``Fault Budget``)
     following_error: bool = True     #: the PMAC may raise one following-error fault
@@ -252,6 +254,9 @@ class Config:
                 raise ValueError(f"Config(script): argument of {kind!r} must be a tuple, got {arg!r}")
         if self.arm not in ("scara", "hp6"):
             raise ValueError(f"Config(arm={self.arm!r}): expected 'scara' or 'hp6'")
+        if self.estop_at_us is not None and (not self.timed or self.shared_faults or self.estop_at_us < 0):
+            raise ValueError(f"Config(estop_at_us={self.estop_at_us!r}): expected a time >= 0 in a timed net "
+                             "without shared_faults")
         if self.card_cycle and not self.timed:
             raise ValueError("Config(card_cycle=True) needs timed=True: the card's interrupts are timed")
         if self.step_mm <= 0:

@@ -42,7 +42,9 @@ arc), the motors are killed and the card is faulted.  The PLC scan:
 ``Gripper PLC`` copies ``M1`` to the gripper; ``E-Stop Interlock`` reacts to
 the E-stop input wired from the operator's button: it flushes the buffer,
 kills the motors, drops ``Home Complete`` and faults the card (seeded fault
-``no_interlock``: it only sets the fault, the motion goes on).
+``no_interlock``: it only sets the fault, the motion goes on).  With the
+card's own cycle (``config.card_cycle``) both are part of its PLC scan
+(:mod:`.cardcycle`: ``PLC Scan``, ``E-Stop Scan``) instead.
 Independently of the host's safety check, the card checks every stored
 segment (:class:`CardCheck` of the joint values parsed by the card's own
 parser): its soft limits (:data:`CARD_LIMITS`, restated here from the
@@ -340,7 +342,8 @@ def module(config: Config, ctx: RobotContext) -> cpn.Module:
         in_position = m.place("In Position", cs.BOOL, init=[True])
         m.substitute("Card Cycle", cardcycle.module(config, ctx), {
             "Buffer": buffer, "Free Slots": free, "Servo": servo, "Amplifiers": amps, "Faulted": faulted,
-            "Variables": variables, "Gripper": gripper, "In Motion": in_motion, "In Position": in_position})
+            "Variables": variables, "Gripper": gripper, "In Motion": in_motion, "In Position": in_position,
+            "E-Stop": estop, "Home Complete": homed})
     else:
         execute = m.transition("Execute", guard=lambda k, n: k == n)
         m.arc(buffer, execute, (c, k, line))
@@ -430,14 +433,14 @@ def module(config: Config, ctx: RobotContext) -> cpn.Module:
         m.arc(gripper, plc, gr)
         m.arc(plc, gripper, lambda vv: vv[1])
 
-    interlock = m.transition("E-Stop Interlock", guard=lambda f: f != "estop")
-    m.arc(estop, interlock, None, both=True)
-    m.arc(faulted, interlock, f)
-    m.arc(interlock, faulted, "estop")
-    if config.fault != "no_interlock":
-        m.arc(amps, interlock, a)
-        m.arc(homed, interlock, h)
-        m.arc(interlock, amps, False)
-        m.arc(interlock, homed, False)
-        flush(interlock)
+        interlock = m.transition("E-Stop Interlock", guard=lambda f: f != "estop")
+        m.arc(estop, interlock, None, both=True)
+        m.arc(faulted, interlock, f)
+        m.arc(interlock, faulted, "estop")
+        if config.fault != "no_interlock":
+            m.arc(amps, interlock, a)
+            m.arc(homed, interlock, h)
+            m.arc(interlock, amps, False)
+            m.arc(interlock, homed, False)
+            flush(interlock)
     return m

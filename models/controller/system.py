@@ -70,6 +70,7 @@ from typing import Optional
 
 import cpn
 from cpn import colours, var
+from cpn.multiset import TimedMultiSet
 
 from .colours import colour_sets
 from .config import MODES, MOTION_KINDS, SYSTEM_KINDS, Config, allowed
@@ -151,7 +152,9 @@ def module(config: Config, ctx: RobotContext) -> cpn.Module:
         button = m.place("Fault Budget", cs.UNIT, init=[()] if (config.estop or config.following_error) else [],
                          fusion="Fault Budget")
     else:
-        button = m.place("E-Stop Button", cs.UNIT, init=[()] if config.estop else [])
+        at = config.estop_at_us          # timed: the token's timestamp, when the press may come
+        button = m.place("E-Stop Button", cs.UNIT, init=(TimedMultiSet([((), at)]) if at is not None else [()])
+                         if config.estop else [])
     waiting = m.place("Waiting", colours.product("WAIT", cs.CID, cs.KIND, timed=config.timed))
     current = m.place("Current", cs.CID, init=[0])
     c, kd, a, c1 = var("c", cs.CID), var("kd", cs.KIND), var("a", cs.ARG), var("c1", cs.CID)

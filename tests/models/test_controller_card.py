@@ -58,6 +58,31 @@ def test_a_weak_motor_trips_the_card_with_a_following_error():
     assert "Card Cycle'Trip Card 1" in names and names.index("Card Cycle'Trip Card 1") > names.index(SERVO)
 
 
+@pytest.mark.parametrize("fault", [None, "no_interlock"])
+def test_the_plc_scan_stops_the_card_at_an_estop(fault):
+    from models.controller.cardcycle import I8
+
+    from cpn.simulator import Simulator
+
+    cfg = CARD.replace(estop=True, estop_at_us=60_000, fault=fault)       # mid-line: 2nd segment runs
+    n = net(config=cfg)
+    sim = Simulator(n, seed=1, log=True)
+    sim.run()
+    log = list(sim.log)
+    at = {name: [int(e.time) for e in log if e.binding_element.transition.name == name]
+          for name in ("System'Press E-Stop 1", "Card Cycle'E-Stop Scan 1", "Card Cycle'Motion Program 1", SERVO)}
+    (press,), (scan,) = at["System'Press E-Stop 1"], at["Card Cycle'E-Stop Scan 1"]
+    assert press == 60_000 and at["Card Cycle'Motion Program 1"][0] < press     # pressed during the motion
+    assert press < scan <= press + (I8 + 1) * servo_period_us(CARD.i10) + 1     # at the next PLC scan
+    assert _results(log)[5] == "fault: estop"
+    later = [t for t in at["Card Cycle'Motion Program 1"] + at[SERVO] if t > scan]
+    if fault is None:       # motors killed, buffer flushed, the running segment stopped, homing lost
+        assert not later
+        assert n.tokens(sim.state, "PMAC'Faulted 1").count("estop") == 1         # (no reset followed)
+    else:                   # the seeded fault: the scan only sets the fault, the motion goes on
+        assert len([t for t in at["Card Cycle'Motion Program 1"] if t > scan]) >= 1
+
+
 @pytest.mark.slow
 def test_i10_sets_the_servo_period():
     cfg = CARD.replace(i10=3713707.0 * 2)                # 885.42 us
