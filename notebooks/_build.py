@@ -632,7 +632,6 @@ for t, kind in standard_report(lss).fairness.per_transition.items():
 * `buffer_overflow` — the interpolator does not wait for free slots in the rotary buffer;
 * `naive_dedup` with `preset="early"` — premature timeouts duplicate requests, and a card that
   only compares a request with its *last* one runs a late duplicate again;
-* `no_homing_check` — the system gate admits a move before homing;
 * `no_interlock` — the card's PLC flags an E-stop but neither flushes the buffer nor kills the
   motors.
 
@@ -641,7 +640,7 @@ property; `docs/controller.md` lists them all).
 """),
         code("""
 for fault, kw in (("no_safety", {}), ("buffer_overflow", {}), ("naive_dedup", {"preset": "early"}),
-                  ("no_homing_check", {}), ("no_interlock", {})):
+                  ("no_interlock", {})):
     fnet = controller.net(fault=fault, **kw)
     s = state_space(fnet, progress=False)
     failing = {name: check(s, f) for name, f in fnet.properties.items()}
@@ -974,7 +973,7 @@ level, round trip and underruns with their confidence intervals from the simulat
 """),
         code("""
 from models.controller import experiments
-print(experiments.cycle(replications=4).text())
+print(experiments.cycle(replications=2).text())
 """),
         md("""
 Up to 2 ms the 8-segment buffer hides the link: no underruns, each segment takes exactly its

@@ -92,7 +92,12 @@ SYSTEM_FAULTS = [
 ]
 
 
-@pytest.mark.parametrize("fault, prop, shows", SYSTEM_FAULTS, ids=[f for f, _, _ in SYSTEM_FAULTS])
+_SLOW = ("no_mode_check", "no_fault_latch")   # the two largest runs: -m slow (time budget)
+
+
+@pytest.mark.parametrize("fault, prop, shows", [
+    pytest.param(*case, marks=pytest.mark.slow if case[0] in _SLOW else ()) for case in SYSTEM_FAULTS],
+    ids=[f for f, _, _ in SYSTEM_FAULTS])
 def test_system_fault_breaks_its_property(fault, prop, shows):
     from models.controller.properties import FAULT_BREAKS
 
