@@ -91,7 +91,15 @@ class Net:
                 raise ModelError(f"net {self.name}: properties must map names to formula texts, got {k!r}: {v!r}")
         flat = flatten(top)
         self._flat = flat
-        globals_ = {v.name: v for v in declarations}
+        globals_: dict[str, Var] = {}
+        for v in declarations:
+            if not isinstance(v, Var):
+                raise ModelError(f"net {self.name}: declarations must be variables (cpn.var), got {v!r}")
+            old = globals_.get(v.name)
+            if old is not None and old.colour_set is not v.colour_set:
+                raise ModelError(f"net {self.name}: variable {v.name!r} declared twice with different colour sets "
+                                 f"({getattr(old.colour_set, 'name', None)} and {getattr(v.colour_set, 'name', None)})")
+            globals_[v.name] = v
         self.places: tuple[PlaceInstance, ...] = tuple(
             PlaceInstance(p.index, p.name, p.colour_set, p.module, p.instance, tuple(p.members)) for p in flat.places
         )

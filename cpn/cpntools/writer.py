@@ -110,9 +110,10 @@ def save(net: Net | Module, path: str | os.PathLike, layout: str = "auto") -> Wr
     """Write *net* as a CPN Tools file at *path*; returns what was written
     and the list of inscriptions that were not translated (see :func:`dumps`)."""
     res = dumps(net, layout)
+    from ..files import write_atomic
+
     p = os.fspath(path)
-    with open(p, "wb") as f:
-        f.write(res.text.encode("iso-8859-1", "xmlcharrefreplace"))
+    write_atomic(p, res.text.encode("iso-8859-1", "xmlcharrefreplace"))
     res.path = p
     return res
 

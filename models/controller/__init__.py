@@ -1,8 +1,9 @@
 """The open-architecture robot controller as a hierarchical timed CPN.
 
-Upper computer (HMI, parameter setting, kinematics analysis, teach/replay,
-trajectory planning and interpolation, safety check) and lower computer (the
-PMAC card: motion program buffer, servo loop, gripper PLC), linked by
+Upper computer (HMI, system management, parameter setting, kinematics
+analysis, teach/replay, trajectory planning and interpolation, safety check)
+and lower computer (the PMAC card: motion program buffer, servo loop, PLC
+with the gripper and the E-stop interlock, homing), linked by
 PComm32 (the communication module).  One module per file, each a
 substitution transition of ``Top`` (:mod:`.top`); the real ``robot`` code
 (IK, path interpolation, LSPB, joint-limit and workspace checks, the PMAC
@@ -14,8 +15,8 @@ program parser) runs in the guards and inscriptions through a cached
 number of messages (:data:`~.config.LOSSY`, a state space with cycles);
 ``net(preset="early")`` adds premature timeouts (:data:`~.config.EARLY`);
 ``net(timed=True)`` is the timed configuration (:data:`~.config.TIMED`);
-``net(fault="lost_ack" | "no_safety" | "buffer_overflow" | "naive_dedup")``
-a seeded-fault variant.  Every parameter is a keyword with a default, so the CLI can set
+``net(fault=...)`` a seeded-fault variant (:data:`~.config.FAULTS`; the
+property each breaks: :data:`~.properties.FAULT_BREAKS`).  Every parameter is a keyword with a default, so the CLI can set
 it::
 
     cpn report models.controller:net --format html --out report.html
@@ -27,7 +28,7 @@ configuration (``cpn.Net(properties=...)``), which ``cpn report`` checks.
 
 >>> n = net()
 >>> n.name, len(n.transitions), n.place("PMAC'Buffer 1").name
-('RobotController', 40, "PMAC'Buffer 1")
+('RobotController', 59, "PMAC'Buffer 1")
 """
 
 from __future__ import annotations
@@ -36,11 +37,11 @@ from typing import Mapping, Optional
 
 import cpn
 
-from .config import EARLY, FAULTS, LOSSY, PRESETS, TIMED, VERIFY, Config
+from .config import CARD, COSIM, EARLY, HP6, LOOKAHEAD, FAULTS, LOSSY, PRESETS, TIMED, VERIFY, Config
 from .context import RobotContext
 from .top import MODULES, build
 
-__all__ = ["net", "timed_net", "make_config", "Config", "VERIFY", "LOSSY", "EARLY", "TIMED", "FAULTS",
+__all__ = ["net", "timed_net", "make_config", "Config", "VERIFY", "LOSSY", "EARLY", "TIMED", "CARD", "COSIM", "HP6", "LOOKAHEAD", "FAULTS",
            "PRESETS", "MODULES", "RobotContext", "build"]
 
 
@@ -68,6 +69,8 @@ def make_config(fault: Optional[str] = None, timed: bool = False, buffer_size: O
 
     >>> make_config().max_losses, make_config(max_losses=None).max_losses, make_config(max_losses=2).max_losses
     (1, None, 2)
+    >>> make_config(config=VERIFY.replace(fault="no_kill")).fault, make_config(preset="early").fault
+    ('no_kill', None)
     """
     if isinstance(fault, str) and fault.lower() in ("none", ""):
         fault = None
@@ -85,10 +88,10 @@ def make_config(fault: Optional[str] = None, timed: bool = False, buffer_size: O
                if v is not None}
     if max_losses is not UNSET:
         changes["max_losses"] = max_losses
-    if fault is None:
+    if fault is None and config is None:       # a Config given as is keeps its own fault
         changes["fault"] = None
-    if timed != base.timed and config is not None:
-        changes["timed"] = timed
+    if timed and not base.timed:
+        changes["timed"] = True
     return base.replace(**changes)
 
 

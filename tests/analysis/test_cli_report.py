@@ -36,7 +36,7 @@ def test_params_and_limits(capsys):
                  "--format", "json"]) == 0
     d = json.loads(capsys.readouterr().out)
     assert (d["statistics"]["nodes"], d["statistics"]["arcs"]) == (26, 53)
-    assert main(["report", "models.classic.limit_protocol:net", "--max-nodes", "5", "--format", "json"]) == 0
+    assert main(["report", "models.classic.limit_protocol:net", "--max-nodes", "5", "--format", "json"]) == 3
     d = json.loads(capsys.readouterr().out)
     assert d["statistics"]["status"] == "Partial" and d["statistics"]["nodes"] <= 5
 
@@ -195,7 +195,7 @@ def test_timed_net_without_condense_says_so_before_exploring(capsys):
     assert main(["report", model, "--max-nodes", "30", "--format", "json", "--allow-partial"]) == 0
     err = capsys.readouterr().err
     assert "TimedProtocol is a timed net, explored without --condense" in err and "Use --condense" in err
-    assert main(["report", model, "--condense", "--max-nodes", "30", "--format", "json"]) == 0
+    assert main(["report", model, "--condense", "--max-nodes", "30", "--format", "json", "--allow-partial"]) == 0
     assert "explored without --condense" not in capsys.readouterr().err
     assert main(["report", MODEL, "--format", "json"]) == 0                           # untimed: no note
     assert "--condense" not in capsys.readouterr().err
@@ -209,8 +209,11 @@ def test_property_names_reach_json_and_html_once(tmp_path, capsys):
     assert "fails for (c, k) = (1, -2): AG" in out
     d = json.loads((tmp_path / "r.json").read_text())
     names = [p["name"] for p in d["properties"]]
-    assert names == ["terminal", "can_finish", "finishes", "safe", "buffer", "can_ack", "acknowledged",
-                     "can_answer", "answered"]
+    assert names[:9] == ["terminal", "can_finish", "finishes", "safe", "buffer", "can_ack", "acknowledged",
+                         "can_answer", "answered"]
+    from models.controller import net
+
+    assert names == list(net().properties)
     ack = d["properties"][names.index("acknowledged")]
     assert ack["holds"] is False and ack["instance"] == {"c": 1, "k": -2}
     assert main(["report", "models.controller:net", "--param", "fault=lost_ack", "--format", "html",
