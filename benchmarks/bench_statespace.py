@@ -3,10 +3,15 @@
     python benchmarks/bench_statespace.py                 # N = 10, 12, 14 + LimitProtocol(3, 6), each vs SNAKES
     python benchmarks/bench_statespace.py --n 10 12 --snakes-seconds 60 --profile
 
-For each model: our CPU states/s (``time.process_time``), SNAKES' states/s
-(``snakes.nets`` + ``StateGraph``, same coloured net), their ratio, and our
-peak memory per stored state including arcs (``tracemalloc`` peak of a
-separate run, divided by the node count).  A SNAKES run that would exceed
+For each model and each of our backends (``--backends``, default both: the
+Python backend and the compiled one, which the philosophers unfold for and
+LimitProtocol does not): CPU states/s (``time.process_time``; the compiled
+backend after a short warm-up run, so that loading numba's cached kernels is
+not counted), and peak memory per stored state including arcs
+(``tracemalloc`` peak of a separate run, numpy's arrays included, divided by
+the node count); for the compiled backend also the bytes its arrays hold per
+state and per arc.  Then SNAKES' states/s (``snakes.nets`` + ``StateGraph``,
+same coloured net) and the ratio of each backend to it.  A SNAKES run that would exceed
 ``--snakes-seconds`` is stopped there (its graph is built incrementally) and
 its rate is measured on the states it did reach -- said so in the output.
 """
@@ -106,23 +111,26 @@ def snakes_limit_protocol(limit: int = 3, packets: int = 6):
     return net
 
 
-def run_ours(net: cpn.Net) -> tuple[int, int, float]:
+def run_ours(net: cpn.Net, backend: str = "python") -> dict:
+    if backend == "compiled":
+        state_space(net, backend="compiled", max_nodes=100, progress=False)  # warm-up: kernels loaded
     gc.collect()
     c0 = time.process_time()
-    ss = state_space(net, progress=False)
+    ss = state_space(net, progress=False, backend=backend)
     cpu = time.process_time() - c0
-    return ss.num_nodes, ss.num_arcs, cpu
-
-
-def bytes_per_state(make) -> float:
-    net = make()
+    out = {"nodes": ss.num_nodes, "arcs": ss.num_arcs, "s": cpu, "rate": ss.num_nodes / cpu}
+    if backend == "compiled":
+        info = ss.backend_info
+        out["arrays_b_state"] = info["bytes for nodes"] / ss.num_nodes
+        out["arrays_b_arc"] = info["bytes for arcs"] / max(1, ss.num_arcs)
+    del ss
     gc.collect()
     tracemalloc.start()
     base = tracemalloc.get_traced_memory()[0]
-    ss = state_space(net, progress=False)
-    peak = tracemalloc.get_traced_memory()[1] - base
+    ss = state_space(net, progress=False, backend=backend)
+    out["b_state"] = (tracemalloc.get_traced_memory()[1] - base) / ss.num_nodes
     tracemalloc.stop()
-    return peak / ss.num_nodes
+    return out
 
 
 def run_snakes(net, limit: float) -> tuple[int, float, bool]:
@@ -161,49 +169,49 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-snakes", action="store_true")
     ap.add_argument("--no-limit-protocol", action="store_true")
     ap.add_argument("--profile", action="store_true", help="cProfile our run on the largest N")
+    ap.add_argument("--backends", nargs="+", choices=("python", "compiled"), default=["python", "compiled"])
     args = ap.parse_args(argv)
 
-    rows = []
-    for n in args.n:
-        nodes, arcs, cpu = run_ours(coloured_philosophers(n))
-        mem = bytes_per_state(lambda: coloured_philosophers(n))
-        row = {"model": f"philosophers N={n}", "nodes": nodes, "arcs": arcs, "ours_s": cpu,
-               "ours_rate": nodes / cpu, "bytes_per_state": mem}
-        if not args.no_snakes:
-            sn, scpu, complete = run_snakes(snakes_philosophers(n), args.snakes_seconds)
-            row.update(snakes_states=sn, snakes_s=scpu, snakes_rate=sn / scpu, snakes_complete=complete)
-            row["ratio"] = row["ours_rate"] / row["snakes_rate"]
-        rows.append(row)
-        _print_row(row)
+    models = [(f"philosophers N={n}", (lambda n=n: coloured_philosophers(n)), (lambda n=n: snakes_philosophers(n)))
+              for n in args.n]
     if not args.no_limit_protocol:
-        try:
-            from models.classic import limit_protocol
-        except ImportError:
-            print("models.classic.limit_protocol not available: skipped")
-        else:
-            nodes, arcs, cpu = run_ours(limit_protocol.net())
-            mem = bytes_per_state(limit_protocol.net)
-            row = {"model": "LimitProtocol (3, 6)", "nodes": nodes, "arcs": arcs, "ours_s": cpu,
-                   "ours_rate": nodes / cpu, "bytes_per_state": mem}
-            if not args.no_snakes:
-                sn, scpu, complete = run_snakes(snakes_limit_protocol(3, 6), args.snakes_seconds)
-                row.update(snakes_states=sn, snakes_s=scpu, snakes_rate=sn / scpu, snakes_complete=complete)
-                row["ratio"] = row["ours_rate"] / row["snakes_rate"]
-            rows.append(row)
-            _print_row(row)
+        from models.classic import limit_protocol
+
+        models.append(("LimitProtocol (3, 6)", limit_protocol.net, lambda: snakes_limit_protocol(3, 6)))
+    for name, make, make_snakes in models:
+        row: dict = {"model": name}
+        for backend in args.backends:
+            try:
+                row[backend] = run_ours(make(), backend)
+            except cpn.CPNError as e:  # the compiled backend does not apply: it says why
+                row[backend] = {"skipped": str(e)}
+                continue
+            row["nodes"], row["arcs"] = row[backend]["nodes"], row[backend]["arcs"]
+        if not args.no_snakes:
+            sn, scpu, complete = run_snakes(make_snakes(), args.snakes_seconds)
+            row.update(snakes_states=sn, snakes_s=scpu, snakes_rate=sn / scpu, snakes_complete=complete)
+        _print_row(row, args.backends)
     if args.profile and args.n:
         print(profile(coloured_philosophers(max(args.n))))
     return 0
 
 
-def _print_row(r: dict) -> None:
-    line = (f"{r['model']:<22} {r['nodes']:>7} nodes {r['arcs']:>8} arcs | ours {r['ours_s']:7.2f} s CPU "
-            f"{r['ours_rate']:9.0f} states/s, {r['bytes_per_state']:6.0f} B/state")
+def _print_row(r: dict, backends: list[str]) -> None:
+    print(f"{r['model']}: {r.get('nodes', '?')} nodes, {r.get('arcs', '?')} arcs", flush=True)
+    for b in backends:
+        o = r.get(b, {})
+        if "skipped" in o:
+            print(f"  {b:9s} not used: {o['skipped']}")
+            continue
+        line = f"  {b:9s} {o['s']:8.2f} s CPU {o['rate']:10.0f} states/s  {o['b_state']:6.0f} B/state traced"
+        if "arrays_b_state" in o:
+            line += f" (arrays: {o['arrays_b_state']:.0f} B/state + {o['arrays_b_arc']:.1f} B/arc)"
+        if "snakes_rate" in r:
+            line += f"  {o['rate'] / r['snakes_rate']:7.1f}x SNAKES"
+        print(line)
     if "snakes_rate" in r:
-        note = "" if r["snakes_complete"] else f" (stopped after {r['snakes_s']:.0f} s at {r['snakes_states']} states)"
-        line += (f" | SNAKES {r['snakes_s']:7.2f} s {r['snakes_rate']:8.0f} states/s{note} | "
-                 f"ratio {r['ratio']:.1f}x")
-    print(line, flush=True)
+        note = "" if r["snakes_complete"] else f", stopped after {r['snakes_s']:.0f} s at {r['snakes_states']} states"
+        print(f"  SNAKES    {r['snakes_s']:8.2f} s CPU {r['snakes_rate']:10.0f} states/s{note}", flush=True)
 
 
 if __name__ == "__main__":

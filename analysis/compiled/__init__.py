@@ -57,8 +57,9 @@ def compiled_state_space(net: Any, unfolding: Any = None, *, max_nodes: int | No
     u = unfolding if unfolding is not None else unfold(net)
     ex = CompiledExplorer(u)
     stop_reason = ex.run(max_nodes=max_nodes, max_arcs=max_arcs, max_seconds=max_seconds, progress=progress)
-    memory = ex.nbytes()
+    peak = ex.nbytes()  # with the buffers' room to grow
     store, arcs, out_start, parent_arc = ex.result()
+    memory = ex.nbytes()  # trimmed to what was found: rows, table, per-node and per-arc arrays
     status = "Full" if stop_reason is None else "Partial"
     if len(store) == 0:
         import numpy as np
@@ -68,5 +69,6 @@ def compiled_state_space(net: Any, unfolding: Any = None, *, max_nodes: int | No
     ss.backend = "compiled"
     ss.backend_info = {"slots": u.num_slots, "binding elements": u.num_transitions,
                        "words per state": ex.layout.nwords, "widenings": ex.widenings,
-                       "bytes for nodes": memory["nodes"], "bytes for arcs": memory["arcs"]}
+                       "bytes for nodes": memory["nodes"], "bytes for arcs": memory["arcs"],
+                       "peak bytes": peak["nodes"] + peak["arcs"]}
     return ss

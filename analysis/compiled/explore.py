@@ -36,8 +36,6 @@ from .layout import Layout
 __all__ = ["CompiledExplorer", "CompiledStore", "CompiledArcs", "CountOverflow"]
 
 _BATCH_SECONDS = 0.1
-_INCREMENTAL_MAX = 256  # unfolded transitions up to which nodes keep their enabled sets (32 bytes)
-
 
 class CountOverflow(CPNError, OverflowError):
     """A token count the compiled backend cannot hold (more than 2**63 - 1)."""
@@ -62,10 +60,6 @@ class CompiledExplorer:
         arcs = max(4096, 2 * U)
         self.arc_dst = np.zeros(arcs, dtype=np.int32)
         self.arc_bid = np.zeros(arcs, dtype=np.int32)
-        # with few unfolded transitions, each node keeps its enabled set (a bit per transition) and a new
-        # node's is its parent's with only the transitions reading a changed slot re-checked
-        self.use_inc = 0 < U <= _INCREMENTAL_MAX
-        self.en = np.zeros((rows if self.use_inc else 1, max(1, (U + 63) // 64)), dtype=np.uint64)
         self.rank = np.full(max(1, U), -1, dtype=np.int32)
         self.elems = np.zeros(max(1, U), dtype=np.int32)
         self.counts = np.array([1, 0, 0, 0], dtype=np.int64)  # next node, states, arcs, elements
@@ -80,7 +74,6 @@ class CompiledExplorer:
             self._group_of = np.repeat(np.arange(len(u.group_ptr) - 1), np.diff(u.group_ptr)).astype(np.int64)
             self._inh_weight = u.inh_weight.astype(np.uint64)  # below 2**62 (cpn.unfold)
             self._triggers = _triggers(u)
-            self._deps = _dependents(u)
         sh = lay.shift[u.pre_slot].astype(np.uint64)
         self._pre = (lay.word[u.pre_slot], lay.mask[u.pre_slot] << sh, u.pre_count.astype(np.uint64) << sh)
         sh = lay.shift[u.eff_slot].astype(np.uint64)
@@ -97,7 +90,7 @@ class CompiledExplorer:
             self._group_of, u.pre_ptr, *self._pre, u.eff_ptr, *self._eff,
             u.inh_ptr, u.inh_lo, u.inh_hi, self._inh_weight, u.rst_ptr, u.rst_lo, u.rst_hi,
             lay.word, lay.shift, lay.mask, *self._triggers,
-            self.en, *self._deps, self.use_inc, limit_nodes, limit_arcs, batch, self.info)
+            limit_nodes, limit_arcs, batch, self.info)
 
     # -- growing ------------------------------------------------------------------
     def _grow(self) -> None:
@@ -109,8 +102,6 @@ class CompiledExplorer:
             self.states = _resized(self.states, rows)
             self.out_start = _resized(self.out_start, rows + 2)
             self.parent_arc = _resized(self.parent_arc, rows + 2)
-            if self.use_inc:
-                self.en = _resized(self.en, rows)
         if arcs + U > len(self.arc_dst):
             cap = max(2 * len(self.arc_dst), arcs + U)
             self.arc_dst = _resized(self.arc_dst, cap)
@@ -220,10 +211,6 @@ class CompiledExplorer:
         counts = self.u.initial.reshape(1, -1).astype(np.int64)
         K.pack_rows(counts, self.states[:1], self.layout.word, self.layout.shift)
         K.rebuild_table(self.states, self.layout.nwords, 1, self.table)
-        if self.use_inc:
-            u, lay = self.u, self.layout
-            K.enabled_bits(self.states, 0, self.en, u.pre_ptr, *self._pre, u.inh_ptr, u.inh_lo, u.inh_hi,
-                           self._inh_weight, lay.word, lay.shift, lay.mask)
         self.counts[1] = 1
 
     @property
@@ -248,7 +235,6 @@ class CompiledExplorer:
                            ("arc_bid", a)):
             arr = getattr(self, name)
             arr.resize((size,) + arr.shape[1:], refcheck=False)  # shrink in place: no copy at the peak
-        self.en = np.zeros((1, 1), dtype=np.uint64)  # enabled sets serve the exploration only
         labels = self.u.labels
         elements = [labels[i] for i in self.elems[:e].tolist()]
         arcs = CompiledArcs(self.arc_dst, self.arc_bid, elements, self.out_start)
@@ -280,31 +266,6 @@ def _triggers(u: Unfolding) -> tuple:
     trig_ptr = np.searchsorted(trig[order], np.arange(S + 1)).astype(np.int64)
     always = np.flatnonzero(trig < 0).astype(np.int64)
     return trig_ptr, trig_u, always, U > 2 * S
-
-
-def _dependents(u: Unfolding) -> tuple:
-    """``(dep_ptr, dep_u)``: for each unfolded transition, the unfolded
-    transitions whose enabling reads a slot it changes (a demanded or
-    inhibiting slot whose count it moves or resets), ascending."""
-    S, U = u.num_slots, u.num_transitions
-    if not 0 < U <= _INCREMENTAL_MAX:
-        return np.zeros(2, dtype=np.int64), np.zeros(1, dtype=np.int64)
-    reads = np.zeros((S, U), dtype=bool)  # slot s is read by transition t
-    for t in range(U):
-        reads[u.pre_slot[u.pre_ptr[t]:u.pre_ptr[t + 1]], t] = True
-        for j in range(u.inh_ptr[t], u.inh_ptr[t + 1]):
-            reads[u.inh_lo[j]:u.inh_hi[j], t] = True
-    ptr, out = [0], []
-    for t in range(U):
-        changed = np.zeros(S, dtype=bool)
-        a, b = u.eff_ptr[t], u.eff_ptr[t + 1]
-        changed[u.eff_slot[a:b][u.eff_delta[a:b] != 0]] = True
-        for j in range(u.rst_ptr[t], u.rst_ptr[t + 1]):
-            changed[u.rst_lo[j]:u.rst_hi[j]] = True
-        deps = np.flatnonzero(reads[changed].any(axis=0))
-        out.extend(deps.tolist())
-        ptr.append(len(out))
-    return np.array(ptr, dtype=np.int64), np.array(out or [0], dtype=np.int64)
 
 
 def _table(size: int, nwords: int) -> np.ndarray:

@@ -55,6 +55,15 @@ def _hash_words(row, nwords):
     return h
 
 
+@njit(cache=True, inline="always")
+def _hash_row(states, r, nwords):
+    """:func:`_hash_words` of ``states[r]``, without making a view (no reference counting)."""
+    h = np.uint64(nwords)
+    for w in range(nwords):
+        h = _mix((h ^ states[r, w]) * _GOLD + np.uint64(w))
+    return h
+
+
 @njit(cache=True)
 def find_packed(table, nwords, row):
     """The node (from 1) whose packed row equals *row* (1-d), or 0."""
@@ -79,7 +88,7 @@ def rebuild_table(states, nwords, n_states, table):
     """Fill an empty *table* with rows ``0 .. n_states-1``."""
     mask = np.uint64(len(table) - 1)
     for r in range(n_states):
-        i = _hash_words(states[r], nwords) & mask
+        i = _hash_row(states, r, nwords) & mask
         while table[i, nwords] != 0:
             i = (i + np.uint64(1)) & mask
         for w in range(nwords):
@@ -91,38 +100,10 @@ def rebuild_table(states, nwords, n_states, table):
 def _unlink(states, nwords, table, r):
     """Empty the table entry of row *r* (the last one added in its probe run)."""
     mask = np.uint64(len(table) - 1)
-    i = _hash_words(states[r], nwords) & mask
+    i = _hash_row(states, r, nwords) & mask
     while table[i, nwords] != np.uint64(r + 1):
         i = (i + np.uint64(1)) & mask
     table[i, nwords] = 0
-
-
-@njit(cache=True, inline="always")
-def _enabled(states, r, u, pre_ptr, pre_word, pre_m, pre_t, inh_ptr, inh_lo, inh_hi, inh_weight,
-             slot_word, slot_shift, slot_mask):
-    """Whether unfolded transition *u* is enabled in row *r* (demand and inhibitors)."""
-    for j in range(pre_ptr[u], pre_ptr[u + 1]):
-        if states[r, pre_word[j]] & pre_m[j] < pre_t[j]:  # field < demand, both in place
-            return False
-    for j in range(inh_ptr[u], inh_ptr[u + 1]):
-        tot = np.uint64(0)
-        for s in range(inh_lo[j], inh_hi[j]):
-            tot += (states[r, slot_word[s]] >> slot_shift[s]) & slot_mask[s]
-            if tot >= inh_weight[j]:  # before a sum could wrap: each field < 2**63
-                return False
-    return True
-
-
-@njit(cache=True)
-def enabled_bits(states, r, en, pre_ptr, pre_word, pre_m, pre_t, inh_ptr, inh_lo, inh_hi, inh_weight,
-                 slot_word, slot_shift, slot_mask):
-    """Set ``en[r]`` to the enabled unfolded transitions of row *r* (bit *u* of word *u* // 64)."""
-    for w in range(en.shape[1]):
-        en[r, w] = 0
-    for u in range(len(pre_ptr) - 1):
-        if _enabled(states, r, u, pre_ptr, pre_word, pre_m, pre_t, inh_ptr, inh_lo, inh_hi, inh_weight,
-                    slot_word, slot_shift, slot_mask):
-            en[r, u >> 6] |= np.uint64(1) << np.uint64(u & 63)
 
 
 @njit(cache=True)
@@ -131,7 +112,7 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
            eff_ptr, eff_word, eff_add, eff_sub, eff_m, eff_slot,
            inh_ptr, inh_lo, inh_hi, inh_weight, rst_ptr, rst_lo, rst_hi,
            slot_word, slot_shift, slot_mask, trig_ptr, trig_u, always_u, use_triggers,
-           en, dep_ptr, dep_u, use_inc, limit_nodes, limit_arcs, max_nodes_in_batch, info):
+           limit_nodes, limit_arcs, max_nodes_in_batch, info):
     """Expand nodes from ``counts[0]`` (the next node, from 1) on.
 
     ``counts`` = [next node, states, arcs, elements]; ``out_start[k]`` is the
@@ -168,6 +149,7 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
     tmask = np.uint64(len(table) - 1)
     cand = np.empty(max(U, 1), dtype=np.int64)
     hs = np.empty(max(U, 1), dtype=np.uint64)
+    cbits = np.zeros((U + 63) // 64 if use_triggers else 1, dtype=np.uint64)
     done = 0
     status = BATCH
     while True:
@@ -184,31 +166,24 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
         cur = k - 1
         # -- the enabled unfolded transitions, in order ------------------------
         nc = 0
-        if use_inc:
-            # the enabled set is stored with the node: only its bits are candidates
-            for w in range(en.shape[1]):
-                bits = en[cur, w]
+        if use_triggers:
+            # the candidates as a bit set over u, read back in ascending order
+            for w in range(len(cbits)):
+                cbits[w] = 0
+            for s in range(S):
+                if (states[cur, slot_word[s]] >> slot_shift[s]) & slot_mask[s]:
+                    for i in range(trig_ptr[s], trig_ptr[s + 1]):
+                        t = trig_u[i]
+                        cbits[t >> 6] |= np.uint64(1) << np.uint64(t & 63)
+            for i in range(len(always_u)):
+                t = always_u[i]
+                cbits[t >> 6] |= np.uint64(1) << np.uint64(t & 63)
+            for w in range(len(cbits)):
+                bits = cbits[w]
                 while bits:
                     cand[nc] = (w << 6) + np.int64(trailing_zeros(bits))
                     nc += 1
                     bits &= bits - np.uint64(1)
-        elif use_triggers:
-            for s in range(S):
-                if (states[cur, slot_word[s]] >> slot_shift[s]) & slot_mask[s]:
-                    for i in range(trig_ptr[s], trig_ptr[s + 1]):
-                        cand[nc] = trig_u[i]
-                        nc += 1
-            for i in range(len(always_u)):
-                cand[nc] = always_u[i]
-                nc += 1
-            # insertion sort: few candidates
-            for i in range(1, nc):
-                x = cand[i]
-                j = i - 1
-                while j >= 0 and cand[j] > x:
-                    cand[j + 1] = cand[j]
-                    j -= 1
-                cand[j + 1] = x
         else:
             for u in range(U):
                 cand[u] = u
@@ -219,11 +194,6 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
             u = cand[i]
             if best >= 0 and group_of[u] != best:
                 break  # a worse priority group: the best one has enabled transitions
-            if use_inc:  # the bits are exact
-                best = group_of[u]
-                cand[ne] = u
-                ne += 1
-                continue
             ok = True
             for j in range(pre_ptr[u], pre_ptr[u + 1]):
                 if states[cur, pre_word[j]] & pre_m[j] < pre_t[j]:  # field < demand, both in place
@@ -269,7 +239,7 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
                     states[r, w] -= eff_sub[j]
             if stop:
                 break
-            hs[i] = _hash_words(states[r], nwords) & tmask
+            hs[i] = _hash_row(states, r, nwords) & tmask
         if stop:
             status = stop
             break
@@ -311,17 +281,6 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
                 for w in range(nwords):
                     table[h, w] = states[r, w]
                 table[h, nwords] = r + 1
-                if use_inc:  # the parent's enabled set, re-checked where u changed the marking
-                    for w in range(en.shape[1]):
-                        en[r, w] = en[cur, w]
-                    for j in range(dep_ptr[u], dep_ptr[u + 1]):
-                        t = dep_u[j]
-                        bit = np.uint64(1) << np.uint64(t & 63)
-                        if _enabled(states, r, t, pre_ptr, pre_word, pre_m, pre_t, inh_ptr, inh_lo, inh_hi,
-                                    inh_weight, slot_word, slot_shift, slot_mask):
-                            en[r, t >> 6] |= bit
-                        else:
-                            en[r, t >> 6] &= ~bit
                 n_states += 1
                 dst = r + 1
                 parent_arc[dst] = n_arcs + 1

@@ -291,3 +291,18 @@ def test_fairness_kernel_equals_the_numpy_version(name):
     for backend in ("python", "compiled"):
         ss = state_space(MODELS[name](), backend=backend)
         assert fairness(ss) == _fairness_numpy(ss)
+
+
+@pytest.mark.skipif(not MCC.is_dir(), reason=f"MCC reference folder {MCC} is missing")
+@pytest.mark.parametrize("instance", ["FMS-PT-00002", "NeoElection-COL-2", "TokenRing-COL-005"])
+@pytest.mark.parametrize("use_triggers", [False, True])
+def test_both_ways_of_finding_candidates_agree(instance, use_triggers, monkeypatch):
+    """The kernel's two enabling scans (every unfolded transition, or those listed under a marked
+    slot, chosen by the net's shape) give the Python backend's graph, each forced on every instance."""
+    from analysis.compiled import explore as E
+    from cpn import pnml
+
+    real = E._triggers
+    monkeypatch.setattr(E, "_triggers", lambda u: (*real(u)[:3], use_triggers))
+    net = pnml.load(MCC / instance / "model.pnml")
+    assert_same(state_space(net, backend="python"), state_space(net, backend="compiled"))

@@ -54,3 +54,45 @@ def test_mcc_large_instances(instance):
     assert ss.status == "Full"
     assert figures(ss) == OURS[instance]
     print(f"{instance}: {time.perf_counter() - t:.1f}s")
+
+
+#: the five largest instances of ``../shared/reference/mcc`` (not copied into tests/data: 1.8-2.9 M
+#: states).  Cross-checks: each COL/PT pair agrees, and the state counts are the literature's for these
+#: models (Kanban N=5 2,546,432 and FMS N=5 2,895,018 states, Ciardo and Miner's figures; TokenRing-PT-010
+#: is TokenRing-COL-010 unfolded); the compiled backend explores them (the default test suite checks it
+#: node for node against the Python backend on the smaller instances).
+LARGEST = {
+    "FMS-PT-00005": (2895018, 23527185, 5, 21),
+    "Kanban-PT-00005": (2546432, 24460016, 5, 20),
+    "SharedMemory-COL-000010": (1830519, 19486170, 1, 21),
+    "SharedMemory-PT-000010": (1830519, 19486170, 1, 21),
+    "TokenRing-PT-010": (58905, 294050, 1, 11),
+}
+SHARED_MCC = Path(__file__).resolve().parents[2].parent / "shared" / "reference" / "mcc"
+
+
+@pytest.mark.parametrize("instance", sorted(LARGEST))
+def test_mcc_largest_instances(instance):
+    path = SHARED_MCC / instance / "model.pnml"
+    if not path.exists():
+        pytest.skip(f"{path} is not here (the shared reference folder beside the checkout)")
+    t = time.perf_counter()
+    ss = state_space(pnml.load(path))
+    assert ss.status == "Full" and ss.backend == "compiled"
+    assert figures(ss) == LARGEST[instance]
+    print(f"{instance}: {time.perf_counter() - t:.1f}s")
+
+
+def test_every_published_figure_of_the_shared_reference():
+    """Every instance ``expected.json`` (the shared reference's copy) gives figures for, all four figures."""
+    import json
+
+    if not (SHARED_MCC / "expected.json").exists():
+        pytest.skip(f"{SHARED_MCC} is not here")
+    expected = {k: v for k, v in json.loads((SHARED_MCC / "expected.json").read_text()).items()
+                if not k.startswith("_")}
+    assert len(expected) >= 17
+    for name, e in sorted(expected.items()):
+        ss = state_space(pnml.load(SHARED_MCC / name / "model.pnml"))
+        want = (e["states"], e["edges"], e["max_token_in_place"], e["max_token_per_marking"])
+        assert ss.status == "Full" and figures(ss) == want, name
