@@ -40,6 +40,8 @@ the Python backend.
 
 from __future__ import annotations
 
+import itertools
+
 from dataclasses import dataclass
 from typing import Any
 
@@ -56,7 +58,7 @@ __all__ = ["NotUnfoldable", "Unfolding", "unfold", "SLOTS_PER_PLACE", "MAX_SLOTS
 SLOTS_PER_PLACE = 1 << 16
 #: the most slots (place x colour) and unfolded transitions of an unfolding
 MAX_SLOTS = 1 << 22
-MAX_TRANSITIONS = 1 << 22
+MAX_TRANSITIONS = 1 << 20
 
 _BIG = 1 << 62  # a count no demand reaches: the saturated marking's
 
@@ -281,7 +283,9 @@ def unfold(net: Any, max_slots: int = MAX_SLOTS, max_transitions: int = MAX_TRAN
             if t.variables:
                 marking = tuple(empty if p in inhibit else sat[p] for p in range(len(places)))
                 try:
-                    bindings = list(net._compiled[ti].enum(marking))
+                    # at most what the limit leaves (a generator: a huge binding set is never listed)
+                    room = max_transitions - len(labels) + 1
+                    bindings = list(itertools.islice(net._compiled[ti].enum(marking), room))
                 except CPNError as e:
                     raise _fail(net, f"enumerating the bindings of transition {t.name} raised: {e}") from None
             else:
@@ -297,6 +301,9 @@ def unfold(net: Any, max_slots: int = MAX_SLOTS, max_transitions: int = MAX_TRAN
                         ok = False
                         break
                 bindings = [()] if ok else []
+            if len(labels) + len(bindings) > max_transitions:
+                raise _fail(net, f"it has more than {max_transitions} binding elements (transition {t.name} "
+                                 f"alone has at least {len(bindings)})")
             for values in bindings:
                 binding = dict(zip(t.variables, values))
                 try:

@@ -306,3 +306,28 @@ def test_both_ways_of_finding_candidates_agree(instance, use_triggers, monkeypat
     monkeypatch.setattr(E, "_triggers", lambda u: (*real(u)[:3], use_triggers))
     net = pnml.load(MCC / instance / "model.pnml")
     assert_same(state_space(net, backend="python"), state_space(net, backend="compiled"))
+
+
+def test_a_huge_binding_set_is_refused_without_being_listed():
+    """BART-COL-002's TrainStable has billions of bindings on the saturated marking: the unfolding must
+    stop at its limit, not list them (it once took 22 GB and the machine's OOM killer)."""
+    import itertools
+
+    from cpn.unfold import NotUnfoldable, unfold
+    from models.classic.philosophers import coloured
+
+    net = coloured(5)
+    drawn = []
+    endless = itertools.count()
+
+    def enum(marking):
+        for i in endless:
+            drawn.append(i)
+            yield (i,)
+
+    net._compiled[0].enum = enum
+    with pytest.raises(NotUnfoldable, match="more than 1000 binding elements"):
+        unfold(net, max_transitions=1000)
+    assert len(drawn) <= 1001
+    with pytest.raises(NotUnfoldable, match="more than 3 binding elements"):
+        unfold(coloured(5), max_transitions=3)  # the ordinary way: five bindings of the first transition

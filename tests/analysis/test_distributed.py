@@ -51,8 +51,17 @@ def ray_backend():
         ray.shutdown()
 
 
-@pytest.mark.parametrize("name", sorted(MODELS))
-@pytest.mark.parametrize("partitions", [1, 2, 3])
+def _cases():
+    """Every model with 1, 2 and 3 partitions; the distributed database (about 30 s a run on Ray
+    here, its actors' start-up) with 2 in the default suite and the rest with ``-m slow``."""
+    for partitions in (1, 2, 3):
+        for name in sorted(MODELS):
+            slow = name == "distributed_database" and partitions != 2
+            yield pytest.param(name, partitions, marks=[pytest.mark.slow] if slow else [],
+                               id=f"{partitions}-{name}")
+
+
+@pytest.mark.parametrize(("name", "partitions"), list(_cases()))
 def test_ray_matches_state_space(ray_backend, name, partitions):
     spec = MODELS[name]
     r = partitioned_state_space(spec, partitions=partitions, backend=ray_backend)
