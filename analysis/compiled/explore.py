@@ -390,20 +390,26 @@ class CompiledStore:
             masks = (np.int64(1) << self.layout.widths[s_lo:s_hi].astype(np.int64)) - 1
             rows = list((uniq[:, None] >> shifts[None, :]) & masks[None, :])
         else:
-            seen: dict[bytes, int] = {}
-            for lo in range(0, n, step):
-                hi = min(n, lo + step)
-                block = self.counts_of(lo, hi, s_lo, s_hi)
-                uniq, inverse = np.unique(block, axis=0, return_inverse=True)
-                local = np.empty(len(uniq), dtype=np.int32)
-                for i, r in enumerate(uniq):
-                    b = r.tobytes()
-                    j = seen.get(b)
-                    if j is None:
-                        j = seen[b] = len(rows)
-                        rows.append(r)
-                    local[i] = j
-                ids[lo:hi] = local[inverse.reshape(-1)]
+            # the place's bits of each packed row, word by word (its fields are side by side in the
+            # rows): equal bits, equal multiset; rows grouped by a sort over these integer columns
+            lay = self.layout
+            words = np.unique(lay.word[s_lo:s_hi])
+            wmask = np.zeros(len(words), dtype=np.uint64)
+            for s in range(s_lo, s_hi):
+                wmask[np.searchsorted(words, lay.word[s])] |= lay.mask[s] << np.uint64(lay.shift[s])
+            keys = self.rows[:n][:, words] & wmask[None, :]
+            order = np.lexsort(keys.T[::-1])
+            ordered = keys[order]
+            new = np.ones(n, dtype=bool)
+            if n > 1:
+                new[1:] = (ordered[1:] != ordered[:-1]).any(axis=1)
+            group = np.cumsum(new) - 1
+            ids[order] = group
+            firsts = order[new]
+            reps = self.rows[:n][firsts]
+            out = np.zeros((len(firsts), s_hi - s_lo), dtype=np.int64)
+            K.unpack_rows(reps, 0, len(firsts), lay.word, lay.shift, lay.mask, s_lo, s_hi, out)
+            rows = list(out)
         values = u.slot_value[s_lo:s_hi]
         multisets = tuple(MultiSet._make({values[j]: int(r[j]) for j in np.flatnonzero(r).tolist()}) for r in rows)
         ids.flags.writeable = False

@@ -331,3 +331,27 @@ def test_a_huge_binding_set_is_refused_without_being_listed():
     assert len(drawn) <= 1001
     with pytest.raises(NotUnfoldable, match="more than 3 binding elements"):
         unfold(coloured(5), max_transitions=3)  # the ordinary way: five bindings of the first transition
+
+
+@pytest.mark.parametrize("colours_on_place", [20, 70, 130])
+def test_place_columns_of_places_wider_than_a_word(colours_on_place):
+    """The compiled store groups nodes by a place's multiset three ways (one colour, fields within one
+    64-bit key, several words); each gives the Python store's multisets for every node."""
+    from analysis.report import boundedness
+
+    C = cpn.colours.index(f"C{colours_on_place}", 1, colours_on_place)
+    x = cpn.var("x", C)
+    top = cpn.Module("Wide")
+    a = top.place("A", C, init=C.all())
+    b = top.place("B", C)
+    t = top.transition("Move")
+    top.arc(a, t, x)
+    top.arc(t, b, x)
+    net = cpn.Net(top)
+    py = state_space(net, backend="python", max_nodes=300)
+    co = state_space(net, backend="compiled", max_nodes=300)
+    assert_same(py, co, paths=False)
+    for p in range(len(net.places)):
+        ids, values = co.place_column(p)
+        assert [values[i] for i in ids.tolist()] == [co.state(n).marking[p] for n in co.nodes()]
+    assert boundedness(py) == boundedness(co)
