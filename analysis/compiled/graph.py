@@ -18,79 +18,22 @@ def tarjan(num_nodes, starts, targets):
     """``(comp, count)``: ``comp[v]`` (``v >= 1``) numbered ``1 .. count`` in the
     order Tarjan completes the components; a target 0 is ignored."""
     n1 = num_nodes + 1
-    index = np.zeros(n1, dtype=np.int64)
-    low = np.zeros(n1, dtype=np.int64)
     comp = np.zeros(n1, dtype=np.int64)
-    stack = np.empty(n1, dtype=np.int64)
-    work_v = np.empty(n1, dtype=np.int64)
-    work_i = np.empty(n1, dtype=np.int64)
-    sp = 0
-    counter = 0
-    ncomp = 0
-    for root in range(1, n1):
-        if index[root]:
-            continue
-        counter += 1
-        index[root] = counter
-        low[root] = counter
-        stack[sp] = root
-        sp += 1
-        wp = 0
-        work_v[wp] = root
-        work_i[wp] = starts[root]
-        wp += 1
-        while wp:
-            v = work_v[wp - 1]
-            i = work_i[wp - 1]
-            end = starts[v + 1]
-            lv = low[v]
-            descended = False
-            while i < end:
-                w = targets[i]
-                i += 1
-                if w == 0:
-                    continue
-                if index[w] == 0:
-                    low[v] = lv
-                    work_i[wp - 1] = i
-                    counter += 1
-                    index[w] = counter
-                    low[w] = counter
-                    stack[sp] = w
-                    sp += 1
-                    work_v[wp] = w
-                    work_i[wp] = starts[w]
-                    wp += 1
-                    descended = True
-                    break
-                if comp[w] == 0:  # w is on the stack
-                    iw = index[w]
-                    if iw < lv:
-                        lv = iw
-            if descended:
-                continue
-            low[v] = lv
-            wp -= 1
-            if lv == index[v]:
-                ncomp += 1
-                while True:
-                    sp -= 1
-                    w = stack[sp]
-                    comp[w] = ncomp
-                    if w == v:
-                        break
-            if wp:
-                u = work_v[wp - 1]
-                if lv < low[u]:
-                    low[u] = lv
+    none = np.zeros(1, dtype=np.int64)
+    ok = np.ones(1, dtype=np.bool_)
+    ncomp = _tarjan_into(num_nodes, starts, targets, none, -1, ok, ok, False,
+                         np.zeros(n1, dtype=np.int64), np.zeros(n1, dtype=np.int64), comp,
+                         np.empty(n1, dtype=np.int64), np.empty(n1, dtype=np.int64), np.empty(n1, dtype=np.int64))
     return comp, ncomp
 
 
 @njit(cache=True)
-def _tarjan_filtered(num_nodes, starts, targets, arc_tr, t, inner, node_ok, index, low, comp, stack, work_v,
-                     work_i):
-    """Tarjan over the arcs ``a`` with ``inner[a]``, ``arc_tr[a] != t`` and both
-    ends ``node_ok``; fills *comp* (work arrays given, zeroed here)."""
+def _tarjan_into(num_nodes, starts, targets, arc_tr, t, inner, node_ok, filtered, index, low, comp, stack,
+                 work_v, work_i):
+    """Tarjan into *comp* (work arrays given, zeroed here); the number of components.
+
+    Targets 0 are ignored; with *filtered*, so is every arc ``a`` without
+    ``inner[a]``, with ``arc_tr[a] == t`` or with an end not ``node_ok``."""
     n1 = num_nodes + 1
     for v in range(n1):
         index[v] = 0
@@ -117,12 +60,14 @@ def _tarjan_filtered(num_nodes, starts, targets, arc_tr, t, inner, node_ok, inde
             end = starts[v + 1]
             lv = low[v]
             descended = False
-            ok_v = node_ok[v]
+            ok_v = node_ok[v] if filtered else True
             while i < end:
                 a = i
                 w = targets[a]
                 i += 1
-                if not ok_v or not inner[a] or arc_tr[a] == t or not node_ok[w]:
+                if w == 0:
+                    continue
+                if filtered and (not ok_v or not inner[a] or arc_tr[a] == t or not node_ok[w]):
                     continue
                 if index[w] == 0:
                     low[v] = lv
@@ -259,7 +204,7 @@ def fairness(num_nodes, starts, targets, arc_tr, num_transitions, inner):
                                                     colour, work_v, work_i):
             out[t] = 3
         else:
-            _tarjan_filtered(num_nodes, starts, targets, arc_tr, t, inner, every, index, low, comp, stack,
+            _tarjan_into(num_nodes, starts, targets, arc_tr, t, inner, every, True, index, low, comp, stack,
                              work_v, work_i)
             if not _has_cycle(num_nodes, starts, targets, arc_tr, t, inner, every, comp):
                 out[t] = 0
