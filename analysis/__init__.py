@@ -3,23 +3,23 @@ queries, CTL, reports, drawings, performance statistics, partitioned exploration
 
 Everything here is a free function over a :class:`cpn.Net` or a
 :class:`StateSpace` (networkx style); the names below are re-exported from
-:mod:`analysis.statespace`, :mod:`analysis.scc`, :mod:`analysis.report`,
-:mod:`analysis.queries`, :mod:`analysis.render_text`,
-:mod:`analysis.render_json`, :mod:`analysis.ctl`, :mod:`analysis.html`,
-:mod:`analysis.draw`, :mod:`analysis.export`, :mod:`analysis.performance`,
-:mod:`analysis.parallel` and :mod:`analysis.distributed`.  CPN Tools' query
+:mod:`analysis.explore.statespace`, :mod:`analysis.explore.scc`, :mod:`analysis.report`,
+:mod:`analysis.logic.queries`, :mod:`analysis.report.render_text`,
+:mod:`analysis.report.render_json`, :mod:`analysis.logic.ctl`, :mod:`analysis.report.html`,
+:mod:`analysis.report.draw`, :mod:`analysis.report.export`, :mod:`analysis.performance`,
+:mod:`analysis.explore.partitioned.core` and :mod:`analysis.explore.partitioned.ray_backend`.  CPN Tools' query
 functions under their own names (``ListDeadMarkings``, ``PredAllNodes``, ...)
-are in :mod:`analysis.cpntools` (``docs/queries.md``).  Heavy libraries
+are in :mod:`analysis.logic.cpntools` (``docs/queries.md``).  Heavy libraries
 (matplotlib, ray) are imported only when used.
 """
 
-from .ctl import CTLError, CTLResult, check, parse
-from .distributed import distributed_state_space
-from .draw import net_svg, show_net, show_state_space, state_space_svg
-from .export import scc_to_networkx, to_dot, to_networkx
-from .html import render_html, write_html
-from .parallel import ModelSpec, PartitionedResult, partitioned_state_space
-from .performance import (
+from .logic.ctl import CTLError, CTLResult, check, parse
+from .explore.partitioned.ray_backend import distributed_state_space
+from .report.draw import net_svg, show_net, show_state_space, state_space_svg
+from .report.export import scc_to_networkx, to_dot, to_networkx
+from .report.html import render_html, write_html
+from .explore.partitioned.core import ModelSpec, PartitionedResult, partitioned_state_space
+from .performance.replications import (
     ConfidenceInterval,
     PerformanceReport,
     Replications,
@@ -28,7 +28,7 @@ from .performance import (
     replicate,
 )
 
-from .queries import (
+from .logic.queries import (
     NoPathError,
     dead_markings,
     home_markings,
@@ -44,10 +44,10 @@ from .queries import (
     upper_integer_bound,
     upper_multiset_bound,
 )
-from . import cpntools, queries
-from .render_json import render_json, report_dict
-from .render_text import render_text
-from .report import (
+from .logic import ctl, cpntools, queries
+from .report.render_json import render_json, report_dict
+from .report.render_text import render_text
+from .report.sections import (
     Boundedness,
     FairnessProperties,
     HomeProperties,
@@ -61,8 +61,8 @@ from .report import (
     standard_report,
     statistics,
 )
-from .scc import SCCGraph, scc_graph
-from .statespace import StateSpace, state_space
+from .explore.scc import SCCGraph, scc_graph
+from .explore.statespace import StateSpace, state_space
 
 __all__ = [
     # exploration

@@ -45,7 +45,7 @@ def _rss_hwm_kb(pid: int) -> int:
 
 def run_one(kind: str, n: int, partitions: int) -> dict:
     from analysis import state_space
-    from analysis.parallel import ModelSpec, partitioned_state_space
+    from analysis.explore.partitioned.core import ModelSpec, partitioned_state_space
 
     spec = ModelSpec(TARGET, {"n": n})
     out: dict = {"run": kind, "n": n, "partitions": partitions if kind in ("processes", "ray") else 1}
@@ -71,7 +71,7 @@ def run_one(kind: str, n: int, partitions: int) -> dict:
     elif kind == "ray":
         import ray
 
-        from analysis.distributed import RayBackend
+        from analysis.explore.partitioned.ray_backend import RayBackend
 
         os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
         t_ray = time.perf_counter()

@@ -375,7 +375,7 @@ class Net:
         ``((transition instance, values), successor key)`` pairs: the
         successors of :meth:`successors`, in its order, their multisets
         interned in ``store.tables`` (per place, ``intern(multiset)`` and
-        ``intern_counts(counts, hash)``, see :class:`analysis.store.PlaceTable`;
+        ``intern_counts(counts, hash)``, see :class:`analysis.explore.store.PlaceTable`;
         ``store.interners`` lists the ``intern_counts`` of each place).
         ``(transition, values)`` equals (and hashes like) the
         :class:`BindingElement`.  With *condense*, successors are condensed

@@ -4,7 +4,7 @@ What an occurrence of a transition instance yields -- its enabled bindings
 and the multisets it leaves on the places it writes -- depends only on the
 multisets of the places it reads (input and inhibitor arcs): the generated
 code reads nothing else, and inscriptions are functions of the binding.  In
-store terms (:class:`analysis.store.StateStore`) those multisets are small
+store terms (:class:`analysis.explore.store.StateStore`) those multisets are small
 integer ids, so the answer for one tuple of input ids serves every state
 that has them.  :class:`SuccessorCache` keeps it, per transition instance:
 

@@ -6,7 +6,7 @@ Stateright's ``Model``: the model says what its initial state is, what the
 successors of a state are, which places each transition reads and writes,
 and how a state is written as canonical bytes.  :class:`cpn.Net`
 implements it; reductions and other wrappers implement it too (by
-delegating to a net), and explorers (:class:`analysis.explore.BreadthFirst`)
+delegating to a net), and explorers (:class:`analysis.explore.bfs.BreadthFirst`)
 and partition workers use nothing else.
 
 Successors are given in a state store's terms: a state is a **key**, the

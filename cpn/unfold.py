@@ -7,7 +7,7 @@ that can ever be enabled, with its demand (``pre``), its effect on each slot
 and its inhibitor and reset arcs.  A marking is then a vector of counts, a
 binding element is enabled when ``pre <= M`` (and its inhibitors allow), and
 it occurs as ``M + effect``: what the compiled backend
-(:mod:`analysis.compiled`) runs in machine code.
+(:mod:`analysis.explore.compiled`) runs in machine code.
 
 Every slot and unfolded transition keeps its map back to the coloured net
 (``slot_place``, ``slot_value``, ``labels``), so results speak of the
@@ -19,7 +19,7 @@ colour of every place many times: so an unfolded transition is exactly a
 binding whose guard holds and whose tokens can exist, and the unfolded
 transitions of one transition come in the order that transition's
 enumeration yields them on a marking whose multisets list their values in
-colour-set order (the order :class:`analysis.store.StateStore` keeps them
+colour-set order (the order :class:`analysis.explore.store.StateStore` keeps them
 in).  Inscriptions are evaluated once per binding, which assumes what the
 engine assumes everywhere: they are functions of the binding.
 

@@ -69,8 +69,8 @@ import cpn
 from cpn import colours, ms, var
 from cpn.simulator import Simulator
 from analysis import state_space, standard_report, render_text, dead_markings, shortest_path
-from analysis.ctl import check
-from analysis.draw import show_net, show_state_space
+from analysis.logic.ctl import check
+from analysis.report.draw import show_net, show_state_space
 """),
         md("""
 ## 1. Colour sets and variables
@@ -195,7 +195,7 @@ print(ss.status, "-", ss.num_nodes, "nodes,", ss.num_arcs, "arcs")
 
 The same five sections as CPN Tools' *Save Report*: Statistics, Boundedness, Home, Liveness and
 Fairness properties.  The report is data (`report.liveness.dead_markings`, …); `render_text` prints
-it in CPN Tools' layout (`analysis.html.render_html` makes a self-contained HTML page).
+it in CPN Tools' layout (`analysis.report.html.render_html` makes a self-contained HTML page).
 """),
         code("""
 report = standard_report(ss)
@@ -485,8 +485,8 @@ import models.controller as controller
 from models.controller.config import VERIFY
 from models.controller.properties import properties
 from analysis import state_space, standard_report, render_text
-from analysis.ctl import check
-from analysis.draw import show_module
+from analysis.logic.ctl import check
+from analysis.report.draw import show_module
 
 print("modules:", list(controller.MODULES))
 print("buffer size:", VERIFY.buffer_size, " max lost messages:", VERIFY.max_losses)
@@ -653,7 +653,7 @@ for fault, kw in (("no_safety", {}), ("buffer_overflow", {}), ("naive_dedup", {"
 """),
         md("""
 The HTML version of this report (net drawing, tables, the properties with their paths) is one
-call: `analysis.html.write_html("controller.html", report, ss)`, or from the command line
+call: `analysis.report.html.write_html("controller.html", report, ss)`, or from the command line
 `cpn report models.controller:net --format html --out report.html`.
 """),
     ]
@@ -692,8 +692,8 @@ from models.controller.colours import colour_sets
 from models.controller.config import VERIFY
 from models.controller.properties import properties
 from analysis import state_space, standard_report
-from analysis.ctl import check
-from analysis.draw import show_net
+from analysis.logic.ctl import check
+from analysis.report.draw import show_net
 
 props = properties(VERIFY)        # what controller.net() declares
 """),
@@ -872,7 +872,7 @@ from models.controller.config import TIMED
 from cpn.simulator import Simulator
 from cpn.monitors import MarkingSize, CountTransitionOccurrences
 from analysis.performance import replicate, performance_report, confidence_interval
-from analysis.perf_render import render_text as performance_text
+from analysis.performance.render import render_text as performance_text
 
 print("Cartesian period", TIMED.cart_period_us, "us; joint period", TIMED.joint_period_us,
       "us; latency", TIMED.latency_us, "us; buffer", TIMED.buffer_size, "segments")

@@ -5,7 +5,7 @@ records a :class:`Reduction` on its result (``ss.reduction``): the methods
 that ran, the report sections and the kinds of CTL formula whose answers
 it preserves, and figures of the run.  Everything else is **refused**:
 the report functions (:func:`analysis.boundedness`, ...) and
-:func:`analysis.ctl.check` raise :class:`ReductionRefused`, whose message
+:func:`analysis.logic.ctl.check` raise :class:`ReductionRefused`, whose message
 names the reduction, what was asked and what it does preserve, rather
 than answer from the reduced graph.
 

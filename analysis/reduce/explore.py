@@ -30,7 +30,7 @@ class Stubborn:
 
     Parameters
     ----------
-    properties : sequence of formulas (texts or :class:`analysis.ctl.Formula`)
+    properties : sequence of formulas (texts or :class:`analysis.logic.ctl.Formula`)
         Keep the verdicts of these (LTL without next, see
         :mod:`analysis.reduce.formulas`): the places they read become visible
         and the cycle proviso applies.  Empty (default): keep the dead markings.
@@ -128,9 +128,9 @@ def _visible(net: Any, spec: Stubborn) -> frozenset[int] | None:
     """The places the properties read (all of them if one is a Python predicate); ``None`` for deadlocks only."""
     if not spec.properties and not spec.visible:
         return None
-    from ..ctl_syntax import as_formula, parse
+    from ..logic.syntax import as_formula, parse
     from .formulas import _Context, _places
-    from ..ctl_syntax import Initial, Named, Predicate
+    from ..logic.syntax import Initial, Named, Predicate
 
     out: set[int] = {net.place_index(v) for v in spec.visible}
     ctx = _Context(Reduction(("stubborn",), (), ""), {}, net)
@@ -147,7 +147,7 @@ def _visible(net: Any, spec: Stubborn) -> frozenset[int] | None:
 def _deadlock_only(net: Any, properties: Sequence[Any]) -> bool:
     """Whether every formula of *properties* is one that plain stubborn sets keep
     (``EF phi`` with phi implying dead, ``AG psi`` with not psi implying dead, ...)."""
-    from ..ctl_syntax import Named, Predicate, as_formula, parse
+    from ..logic.syntax import Named, Predicate, as_formula, parse
     from .formulas import _Context, refusal
 
     plain = Reduction(("stubborn",), ("dead markings",), "")
@@ -214,8 +214,8 @@ def reduced_state_space(net: Any, reduce: Any, *, max_nodes: int | None = None, 
         res.reduction = _reduction(net, names, stub, sym, visible, proviso, res.info)
         res.backend_note = note
         return res
-    from ..explore import BreadthFirst
-    from ..statespace import StateSpace
+    from ..explore.bfs import BreadthFirst
+    from ..explore.statespace import StateSpace
 
     t0 = _time.perf_counter()
     bfs = BreadthFirst(system, condense=condense, branching=branching)
@@ -242,10 +242,10 @@ _QUOTIENT: Any = None
 
 
 def _quotient_class() -> Any:
-    """:class:`analysis.statespace.StateSpace` whose paths are lifted to real occurrence sequences."""
+    """:class:`analysis.explore.statespace.StateSpace` whose paths are lifted to real occurrence sequences."""
     global _QUOTIENT
     if _QUOTIENT is None:
-        from ..statespace import StateSpace
+        from ..explore.statespace import StateSpace
 
         class SymmetryQuotient(StateSpace):
             """A symmetry quotient: nodes are orbit representatives; :meth:`path_to`

@@ -29,7 +29,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from ..ctl_syntax import (
+from ..logic.syntax import (
     AF,
     AG,
     AU,

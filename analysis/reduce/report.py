@@ -58,7 +58,7 @@ def section(ss: Any, name: str) -> Any:
             r.require(part)
     else:
         r.require(name)
-    from .. import report as rep
+    from ..report import sections as rep
 
     plain = _plain(ss)
     if name == "boundedness" and r.symmetric:
@@ -97,14 +97,14 @@ class ReducedReport:
         for part in (self.dead_markings, self.dead_transitions, self.live_transitions):
             if isinstance(part, Refused):
                 return part
-        from ..report import LivenessProperties
+        from ..report.sections import LivenessProperties
 
         return LivenessProperties(self.dead_markings, self.dead_transitions, self.live_transitions,
                                   self.num_transitions, self.dead_marking_texts)
 
     # -- renderings ------------------------------------------------------------------
     def text(self, *, source: str | None = None, generated: str | None = None) -> str:
-        from ..render_text import _multiset_lines, _named, _node_list, _property_lines, _secs, _title
+        from ..report.render_text import _multiset_lines, _named, _node_list, _property_lines, _secs, _title
 
         st = self.statistics
         r = self.reduction
@@ -202,7 +202,7 @@ class ReducedReport:
         return "\n".join(out) + "\n"
 
     def to_dict(self) -> dict[str, Any]:
-        from ..render_json import SCHEMA, _property
+        from ..report.render_json import SCHEMA, _property
 
         st = self.statistics
         r = self.reduction
@@ -297,7 +297,7 @@ def reduced_report(ss: Any, properties: Any = ()) -> ReducedReport:
     ``reduce=``, or a sweep-line result): preserved sections answered, the
     others :class:`Refused`; *properties* as for :func:`analysis.standard_report`,
     those the reduction does not preserve listed as refused."""
-    from .. import report as rep
+    from ..report import sections as rep
 
     r: Reduction = ss.reduction
     if hasattr(ss, "sweep_report"):
@@ -348,7 +348,7 @@ def _properties(ss: Any, properties: Any) -> tuple[tuple, tuple]:
         if hasattr(p, "holds"):
             out.append(p)
             continue
-        from ..ctl import check
+        from ..logic.ctl import check
 
         try:
             out.append(check(ss, p, name=name))

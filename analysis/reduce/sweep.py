@@ -17,7 +17,7 @@ Mailund 2002).  Then a state may be expanded in more than one sweep, and
 the node and arc counts are those of the expansions (an upper bound on the
 state space's), which the result says.
 
-States are kept as keys of a state store (:class:`analysis.store.StateStore`:
+States are kept as keys of a state store (:class:`analysis.explore.store.StateStore`:
 one interned multiset id per place), which is rebuilt with the live states
 only when it holds more than twice the multisets they can use, so that the
 multisets of forgotten states are freed too.
@@ -134,7 +134,7 @@ class SweepLineResult:
         raise AssertionError(name)  # pragma: no cover - require raised
 
     def sweep_report(self, properties: Any = ()) -> Any:
-        from ..report import Statistics, marking_text
+        from ..report.sections import Statistics, marking_text
         from .report import ReducedReport, Refused
 
         r = self.reduction
@@ -212,7 +212,7 @@ class _Bounds:
             self.per_marking = total
 
     def section(self) -> Any:
-        from ..report import Boundedness, _text
+        from ..report.sections import Boundedness, _text
 
         net = self.net
         integer, upper, lower = {}, {}, {}
@@ -262,7 +262,7 @@ def sweep_line(system: Any, net: Any, *, measure: Callable[[State], Any] | None 
     # States are kept as keys of a state store (one interned multiset id per place), as in full
     # exploration; the store is rebuilt with the live states only once it holds many more
     # multisets than they use, so that the multisets of forgotten states go too.
-    from ..store import StateStore
+    from ..explore.store import StateStore
 
     store = StateStore.for_net(net)
     s0 = system.initial_state
@@ -377,7 +377,7 @@ def sweep_line(system: Any, net: Any, *, measure: Callable[[State], Any] | None 
 
 def _rebuild(net: Any, store: Any, stored: dict, layers: dict, persistent: set, roots: list) -> tuple:
     """A new store holding only the live states' multisets, and the live states re-keyed in it."""
-    from ..store import StateStore
+    from ..explore.store import StateStore
 
     new = StateStore.for_net(net)
     remap: dict[tuple, tuple] = {}

@@ -520,7 +520,7 @@ def symmetric_boundedness(ss: Any, b: Any) -> Any:
     """The boundedness section *b* of quotient *ss*, with its multiset bounds
     closed under the symmetry (the full state space's): a value's best upper
     (lower) bound is the largest (least) over the values the group maps it to."""
-    from ..report import Boundedness, _text
+    from ..report.sections import Boundedness, _text
 
     sym: SymmetrySystem = ss.symmetry
     net = ss.net

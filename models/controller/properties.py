@@ -1,7 +1,7 @@
 """The properties the controller must have, as CTL formula texts.
 
 Plain strings in the grammar of ``docs/ctl.md`` (checked by
-:func:`analysis.ctl.check` in the tests, or ``cpn report ... --prop``); the
+:func:`analysis.logic.ctl.check` in the tests, or ``cpn report ... --prop``); the
 model package does not import ``analysis``.  :func:`properties` gives the
 ones a configuration declares (``cpn.Net(properties=...)``, what ``cpn
 report`` checks).

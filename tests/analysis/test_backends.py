@@ -20,7 +20,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 
 import cpn
-from analysis import ctl, queries, report_dict, standard_report, state_space
+from analysis.logic import ctl, queries
+from analysis import report_dict, standard_report, state_space
 from cpn.unfold import NotUnfoldable, unfold
 from models.classic import (
     dining_philosophers,
@@ -248,7 +249,7 @@ def _random_net(spec) -> cpn.Net:
 
 
 def _random_check(net) -> None:
-    from analysis.report import _fairness_numpy, fairness
+    from analysis.report.sections import _fairness_numpy, fairness
 
     py = state_space(net, backend="python")
     co = state_space(net, backend="compiled")
@@ -286,7 +287,7 @@ def test_mcc_instances(instance):
 
 @pytest.mark.parametrize("name", sorted(MODELS))
 def test_fairness_kernel_equals_the_numpy_version(name):
-    from analysis.report import _fairness_numpy, fairness
+    from analysis.report.sections import _fairness_numpy, fairness
 
     for backend in ("python", "compiled"):
         ss = state_space(MODELS[name](), backend=backend)
@@ -299,7 +300,7 @@ def test_fairness_kernel_equals_the_numpy_version(name):
 def test_both_ways_of_finding_candidates_agree(instance, use_triggers, monkeypatch):
     """The kernel's two enabling scans (every unfolded transition, or those listed under a marked
     slot, chosen by the net's shape) give the Python backend's graph, each forced on every instance."""
-    from analysis.compiled import explore as E
+    from analysis.explore.compiled import explore as E
     from cpn import pnml
 
     real = E._triggers
@@ -337,7 +338,7 @@ def test_a_huge_binding_set_is_refused_without_being_listed():
 def test_place_columns_of_places_wider_than_a_word(colours_on_place):
     """The compiled store groups nodes by a place's multiset three ways (one colour, fields within one
     64-bit key, several words); each gives the Python store's multisets for every node."""
-    from analysis.report import boundedness
+    from analysis.report.sections import boundedness
 
     C = cpn.colours.index(f"C{colours_on_place}", 1, colours_on_place)
     x = cpn.var("x", C)

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import pytest
 
-from analysis import cli, cli_report
+from analysis.cli import main as cli, report as cli_report
 from analysis.cli import EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_PARTIAL, main
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -125,7 +125,7 @@ def test_partial_never_exits_like_full(capsys):
 
 
 def test_interrupted_exploration_exits_130(monkeypatch, capsys):
-    from analysis import statespace
+    from analysis.explore import statespace
 
     real = statespace.state_space
     calls = []
@@ -165,7 +165,7 @@ def test_internal_errors_say_so(monkeypatch, capsys):
 
 @pytest.fixture
 def no_exploration(monkeypatch):
-    from analysis import statespace
+    from analysis.explore import statespace
 
     def refuse(*a, **k):
         raise AssertionError("the state space was explored before the output path was checked")
@@ -182,7 +182,7 @@ def test_output_path_checked_before_exploring(tmp_path, capsys, no_exploration, 
 
 
 def test_simulate_paths_checked_before_running(tmp_path, capsys, monkeypatch):
-    from analysis import cli_simulate
+    from analysis.cli import simulate as cli_simulate
 
     monkeypatch.setattr(cli_simulate, "load_model", lambda *a: pytest.fail("loaded before the paths were checked"))
     for argv in (["--report", str(tmp_path / "r.bogus")], ["--report", str(tmp_path / "no" / "r.json")],

@@ -1,4 +1,4 @@
-"""``cpn report`` (analysis.cli_report)."""
+"""``cpn report`` (analysis.cli.report)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import os
 
 import pytest
 
-from analysis import cli_report
+from analysis.cli import report as cli_report
 from analysis.cli import main
 
 pytest.importorskip("models.classic.resource_allocation")
@@ -42,7 +42,7 @@ def test_params_and_limits(capsys):
 
 
 def test_prop_failure_exit_code_and_counterexample(tmp_path, capsys):
-    pytest.importorskip("analysis.ctl")
+    pytest.importorskip("analysis.logic.ctl")
     pytest.importorskip("models.classic.simple_protocol")
     rc = main(["report", "models.classic.simple_protocol:net", "--prop", "EF dead", "--prop", "AG not dead",
                "--format", "json", "--out", str(tmp_path / "r.json")])
@@ -53,7 +53,7 @@ def test_prop_failure_exit_code_and_counterexample(tmp_path, capsys):
 
 
 def test_prop_holds(capsys):
-    pytest.importorskip("analysis.ctl")
+    pytest.importorskip("analysis.logic.ctl")
     assert main(["report", MODEL, "--prop", "AG not dead"]) == 0
     assert "Properties" in capsys.readouterr().out
 

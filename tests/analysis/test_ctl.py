@@ -1,4 +1,4 @@
-"""CTL model checking (analysis.ctl) and its text grammar (analysis.ctl_syntax)."""
+"""CTL model checking (analysis.logic.ctl) and its text grammar (analysis.logic.syntax)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import cpn
-from analysis.ctl import (
+from analysis.logic.ctl import (
     AF,
     AG,
     AU,
@@ -39,8 +39,8 @@ from analysis.ctl import (
     satisfying,
     tokens,
 )
-from analysis.ctl_syntax import Named
-from analysis.statespace import state_space
+from analysis.logic.syntax import Named
+from analysis.explore.statespace import state_space
 
 
 # --------------------------------------------------------------------------- nets

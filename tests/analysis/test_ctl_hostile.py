@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 
 from analysis import ctl, state_space
-from analysis.ctl_syntax import MAX_DEPTH, CTLSyntaxError, parse
+from analysis.logic.syntax import MAX_DEPTH, CTLSyntaxError, parse
 from models.classic import philosophers
 
 

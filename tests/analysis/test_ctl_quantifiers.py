@@ -5,9 +5,9 @@ from __future__ import annotations
 import pytest
 
 import cpn
-from analysis.ctl import CTLError, CTLNameError, CTLSyntaxError, ModelChecker, check, exists, forall, parse
-from analysis.ctl_syntax import WILD, Quantified, Ref, substitute
-from analysis.statespace import state_space
+from analysis.logic.ctl import CTLError, CTLNameError, CTLSyntaxError, ModelChecker, check, exists, forall, parse
+from analysis.logic.syntax import WILD, Quantified, Ref, substitute
+from analysis.explore.statespace import state_space
 
 
 def chain_ss(n=3):

@@ -1,4 +1,4 @@
-"""The Ray backend (analysis.distributed): same algorithm, same results as one process.
+"""The Ray backend (analysis.explore.partitioned.ray_backend): same algorithm, same results as one process.
 
 Ray starts once for the module (local, 2 CPUs, no dashboard); skipped when Ray is not installed.
 """
@@ -12,8 +12,8 @@ import pytest
 ray = pytest.importorskip("ray", reason="Ray is not installed (pip install 'ray>=2.9', the 'distributed' extra)")
 
 from analysis import state_space
-from analysis.distributed import RayBackend, distributed_state_space
-from analysis.parallel import (
+from analysis.explore.partitioned.ray_backend import RayBackend, distributed_state_space
+from analysis.explore.partitioned.core import (
     ModelSpec,
     ModelSpecError,
     PartitionError,

@@ -1,4 +1,4 @@
-"""networkx and DOT exports (analysis.export) and drawings (analysis.draw)."""
+"""networkx and DOT exports (analysis.report.export) and drawings (analysis.report.draw)."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ import xml.etree.ElementTree as ET
 import pytest
 
 import cpn
-from analysis import draw
-from analysis.draw import (
+from analysis.report import draw
+from analysis.report.draw import (
     DrawingError,
     SVGDisplay,
     callable_text,
@@ -19,9 +19,9 @@ from analysis.draw import (
     show_net,
     state_space_svg,
 )
-from analysis.export import scc_to_dot, scc_to_networkx, to_dot, to_networkx
-from analysis.scc import scc_graph
-from analysis.statespace import state_space
+from analysis.report.export import scc_to_dot, scc_to_networkx, to_dot, to_networkx
+from analysis.explore.scc import scc_graph
+from analysis.explore.statespace import state_space
 
 needs_dot = pytest.mark.skipif(not draw.dot_available(),
                                reason="neither Graphviz 'dot' nor graphviz-pure (pip install graphviz-pure) is installed")
@@ -201,8 +201,8 @@ def test_module_dot_draws_one_page_with_substitution_boxes_and_ports():
 
 
 def test_the_controller_is_drawn_page_by_page_with_links():
-    from analysis.html import render_html
-    from analysis.report import standard_report
+    from analysis.report.html import render_html
+    from analysis.report.sections import standard_report
     from models.controller import MODULES, net as controller
 
     n = controller()
@@ -225,8 +225,8 @@ def test_the_controller_is_drawn_page_by_page_with_links():
 
 
 def test_small_hierarchical_net_keeps_the_flat_drawing(monkeypatch):
-    from analysis.html import render_html
-    from analysis.report import standard_report
+    from analysis.report.html import render_html
+    from analysis.report.sections import standard_report
 
     calls = []
     monkeypatch.setattr(draw, "net_svg", lambda net, state=None: calls.append(net) or "<svg></svg>")

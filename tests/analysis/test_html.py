@@ -1,4 +1,4 @@
-"""The self-contained HTML report (analysis.html)."""
+"""The self-contained HTML report (analysis.report.html)."""
 
 from __future__ import annotations
 
@@ -10,12 +10,12 @@ from html.parser import HTMLParser
 import pytest
 
 import cpn
-from analysis import draw
-from analysis.ctl import check
-from analysis.html import bounds_chart_svg, render_html, write_html
-from analysis.render_json import report_dict
-from analysis.report import standard_report
-from analysis.statespace import state_space
+from analysis.report import draw
+from analysis.logic.ctl import check
+from analysis.report.html import bounds_chart_svg, render_html, write_html
+from analysis.report.render_json import report_dict
+from analysis.report.sections import standard_report
+from analysis.explore.statespace import state_space
 
 SECTIONS = ("Statistics", "Boundedness Properties", "Home Properties", "Liveness Properties",
             "Fairness Properties")

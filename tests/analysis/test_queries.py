@@ -1,4 +1,4 @@
-"""Queries (analysis.queries)."""
+"""Queries (analysis.logic.queries)."""
 
 from __future__ import annotations
 

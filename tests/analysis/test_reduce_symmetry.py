@@ -19,7 +19,7 @@ from hypothesis import strategies as st
 
 import cpn
 from analysis import boundedness, ctl, fairness, home_properties, liveness, standard_report, state_space
-from analysis.queries import shortest_path
+from analysis.logic.queries import shortest_path
 from analysis.reduce import ReductionError, ReductionRefused, Stubborn, Sweep, Symmetry
 from cpn import colours, pnml
 from models.classic import philosophers

@@ -9,7 +9,7 @@ import pytest
 import cpn
 import analysis
 from analysis import render_json, render_text, report_dict, standard_report, state_space
-from analysis.report import boundedness, fairness, home_properties, liveness
+from analysis.report.sections import boundedness, fairness, home_properties, liveness
 
 
 def graph_net(transitions: dict[str, dict[int, int]], n: int, start: int = 0) -> cpn.Net:
@@ -47,7 +47,7 @@ def test_fairness_levels():
 
 
 def test_no_infinite_sequences_one_result_in_every_format():
-    from analysis.html import render_html
+    from analysis.report.html import render_html
 
     ss = state_space(graph_net({"X": {0: 1}, "Y": {1: 2}}, 3))
     f = fairness(ss)
@@ -159,7 +159,7 @@ def test_json_schema():
 
 
 def test_json_with_properties():
-    class Result:  # the shape of analysis.ctl results
+    class Result:  # the shape of analysis.logic.ctl results
         formula = "AG true"
         holds = False
         kind = "counterexample"
@@ -180,7 +180,7 @@ def _named_results(ss):
 
 
 def test_property_names_and_deciding_values_in_every_format():
-    from analysis.html import render_html
+    from analysis.report.html import render_html
 
     ss = state_space(phil(5))
     report = standard_report(ss, _named_results(ss))      # a mapping: checked here, under its names
@@ -211,8 +211,8 @@ def test_property_names_and_deciding_values_in_every_format():
 
 
 def test_html_lists_each_property_once_when_also_passed_separately():
-    from analysis.ctl import check
-    from analysis.html import render_html
+    from analysis.logic.ctl import check
+    from analysis.report.html import render_html
 
     ss = state_space(phil(5))
     results = [check(ss, "AG not dead", name="no deadlock"), check(ss, "EF dead")]
@@ -247,8 +247,8 @@ def test_public_names():
 
 
 def test_dead_markings_with_their_markings_and_long_lists_summarised():
-    from analysis.html import render_html
-    from analysis.report import DEAD_MARKINGS_SHOWN
+    from analysis.report.html import render_html
+    from analysis.report.sections import DEAD_MARKINGS_SHOWN
 
     # node 0 fans out to 30 dead nodes 1..30
     ss = state_space(graph_net({f"T{i}": {0: i} for i in range(1, 31)}, 31))

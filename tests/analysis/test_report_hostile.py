@@ -12,8 +12,8 @@ import pytest
 
 import cpn
 from analysis import standard_report, state_space
-from analysis.render_json import render_json
-from analysis.render_text import render_text
+from analysis.report.render_json import render_json
+from analysis.report.render_text import render_text
 
 
 def _net(a_tokens: int, b_tokens: int = 0) -> cpn.Net:
@@ -61,7 +61,7 @@ def test_auto_backend_with_counts_beyond_64_bits():
 
 
 def test_limits_beyond_int64_are_no_limit():
-    from analysis.compiled import why_not
+    from analysis.explore.compiled import why_not
 
     net = _net(5)
     assert why_not(net) is None  # the compiled backend takes this net

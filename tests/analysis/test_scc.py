@@ -1,4 +1,4 @@
-"""SCC graphs (analysis.scc), checked against networkx."""
+"""SCC graphs (analysis.explore.scc), checked against networkx."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 import cpn
 from analysis import scc_graph, state_space
-from analysis.scc import csr, has_cycle, strongly_connected
+from analysis.explore.scc import csr, has_cycle, strongly_connected
 
 
 def random_net(edges: list[tuple[int, int]], n: int) -> cpn.Net:

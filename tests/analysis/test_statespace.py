@@ -1,4 +1,4 @@
-"""State-space exploration (analysis.statespace, analysis.store)."""
+"""State-space exploration (analysis.explore.statespace, analysis.explore.store)."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ import pytest
 
 import cpn
 from analysis import state_space
-from analysis.queries import replay
-from analysis.store import fingerprint
+from analysis.logic.queries import replay
+from analysis.explore.store import fingerprint
 
 
 def coloured_philosophers(n: int) -> cpn.Net:
@@ -245,7 +245,7 @@ def test_interrupts_on_the_generated_code_path(monkeypatch):
 
 def test_interrupt_inside_the_store_keeps_it_consistent(monkeypatch):
     # Ctrl-C lands between bytecodes: here between indexing a key and numbering its node
-    from analysis.store import StateStore
+    from analysis.explore.store import StateStore
 
     real = StateStore.add
     calls = {"n": 0}

@@ -5,7 +5,7 @@ import pickle
 import subprocess
 import sys
 
-from analysis.store import fingerprint
+from analysis.explore.store import fingerprint
 from cpn.encoding import encode_state
 from models.classic import philosophers, simple_protocol
 
@@ -21,7 +21,7 @@ def test_fingerprint_survives_pickling():
 
 def test_fingerprint_is_independent_of_the_hash_seed():
     code = (
-        "from analysis.store import fingerprint; from models.classic import simple_protocol; "
+        "from analysis.explore.store import fingerprint; from models.classic import simple_protocol; "
         "n = simple_protocol.net(); print(fingerprint(n.successors(n.initial_state)[0][1]).hex())"
     )
     outs = set()
@@ -45,7 +45,7 @@ import pytest  # noqa: E402
 import cpn  # noqa: E402
 import cpn.multiset as _msmod  # noqa: E402
 from analysis import state_space  # noqa: E402
-from analysis.store import StateStore  # noqa: E402
+from analysis.explore.store import StateStore  # noqa: E402
 from models.classic import limit_protocol, resource_allocation  # noqa: E402
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from analysis import dead_markings, standard_report, state_space, upper_integer_bound
-from analysis.ctl import check
+from analysis.logic.ctl import check
 from models.controller import EARLY, LOSSY, TIMED, VERIFY, net
 from models.controller.context import RobotContext
 from models.controller.properties import AF_NAMES, BUFFER, FINISHED, PENDING, UNSAFE, properties, request_ids
@@ -191,7 +191,7 @@ def test_timed_simulation_cycle_times():
     assert m.cycle_mean_joint == pytest.approx(8_000, rel=0.05)
     assert m.underruns == 0 and m.buffer_max <= 8
     runs = replicate(3, seed=5)
-    from analysis.performance import confidence_interval
+    from analysis.performance.replications import confidence_interval
 
     ci = confidence_interval([r.cycle_mean_cart for r in runs], 0.95)
     assert ci.mean == pytest.approx(m.cycle_mean_cart, rel=1e-9)

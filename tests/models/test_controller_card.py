@@ -96,7 +96,7 @@ def test_i10_sets_the_servo_period():
 
 def test_cosimulation_agrees_with_the_software_card():
     from analysis import state_space
-    from analysis.ctl import check
+    from analysis.logic.ctl import check
 
     n = net(preset="cosim")
     ss = state_space(n)
@@ -111,7 +111,7 @@ def test_cosimulation_agrees_with_the_software_card():
 
 def test_a_start_up_without_rotary_buffer_is_caught_only_by_the_software_card():
     from analysis import state_space
-    from analysis.ctl import check
+    from analysis.logic.ctl import check
 
     n = net(preset="cosim", fault="no_rotary")
     ss = state_space(n)
@@ -173,7 +173,7 @@ def test_hp6_builds_with_six_axes():
 @pytest.mark.slow
 def test_hp6_configuration_verified():
     from analysis import dead_markings, state_space
-    from analysis.ctl import check
+    from analysis.logic.ctl import check
 
     n = net(preset="hp6")
     ss = state_space(n)

@@ -8,8 +8,8 @@ import json
 
 import pytest
 
-from analysis.perf_render import plot_monitors, render_csv, render_html, render_json, render_text, write_report
-from analysis.performance import confidence_interval, performance_report, replicate, t_cdf, t_quantile
+from analysis.performance.render import plot_monitors, render_csv, render_html, render_json, render_text, write_report
+from analysis.performance.replications import confidence_interval, performance_report, replicate, t_cdf, t_quantile
 from cpn.monitors import CountTransitionOccurrences, DataCollection, MarkingSize
 from cpn.simulator import Simulator
 

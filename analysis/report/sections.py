@@ -29,7 +29,7 @@ Transition and place instances appear by their CPN Tools names
 (``Module'Name 1``), in name order.  Timestamps are ignored in bounds.
 
 >>> import cpn
->>> from analysis.statespace import state_space
+>>> from analysis.explore.statespace import state_space
 >>> PH = cpn.colours.index("PH", 1, 3)
 >>> p = cpn.var("p", PH)
 >>> top = cpn.Module("Phil")
@@ -57,9 +57,9 @@ import numpy as np
 
 from cpn import MultiSet
 
-from .queries import home_markings, multiset_bounds
-from .scc import csr, scc_graph, strongly_connected
-from .statespace import StateSpace
+from ..logic.queries import home_markings, multiset_bounds
+from ..explore.scc import csr, scc_graph, strongly_connected
+from ..explore.statespace import StateSpace
 
 __all__ = [
     "Statistics",
@@ -164,25 +164,25 @@ class StandardReport:
     properties: tuple[Any, ...] = field(default=())
 
     def text(self, **kwargs: Any) -> str:
-        """The report as CPN Tools' text (:func:`analysis.render_text.render_text`); ``print(report)`` too."""
+        """The report as CPN Tools' text (:func:`analysis.report.render_text.render_text`); ``print(report)`` too."""
         from .render_text import render_text
 
         return render_text(self, **kwargs)
 
     def json(self, indent: int | None = 2) -> str:
-        """The report as a JSON document (:func:`analysis.render_json.render_json`)."""
+        """The report as a JSON document (:func:`analysis.report.render_json.render_json`)."""
         from .render_json import render_json
 
         return render_json(self, indent=indent)
 
     def to_dict(self) -> dict[str, Any]:
-        """The report as plain JSON-ready data (:func:`analysis.render_json.report_dict`)."""
+        """The report as plain JSON-ready data (:func:`analysis.report.render_json.report_dict`)."""
         from .render_json import report_dict
 
         return report_dict(self)
 
     def html(self, ss: StateSpace, **kwargs: Any) -> str:
-        """The report as one self-contained HTML page (:func:`analysis.html.render_html`)."""
+        """The report as one self-contained HTML page (:func:`analysis.report.html.render_html`)."""
         from .html import render_html
 
         return render_html(self, ss, **kwargs)
@@ -253,7 +253,7 @@ def boundedness(ss: StateSpace) -> Boundedness:
 
 def property_evidence(r: Any) -> tuple[str, bool, list[int] | None, list[int] | None, list[Any]]:
     """``(formula text, holds, witness nodes, counterexample nodes, path)`` of a
-    checked property (an :class:`analysis.ctl.CTLResult` or alike)."""
+    checked property (an :class:`analysis.logic.ctl.CTLResult` or alike)."""
     f = getattr(r, "formula", r)
     text = f.pretty() if callable(getattr(f, "pretty", None)) else f.text() if callable(getattr(f, "text", None)) \
         else str(f)
@@ -301,7 +301,7 @@ def _checked(properties: Any, ss: StateSpace) -> tuple[Any, ...]:
     out = []
     for name, p in items:
         if not hasattr(p, "holds"):
-            from .ctl import check
+            from ..logic.ctl import check
 
             p = check(ss, p, name=name)
         elif name and not property_name(p):
@@ -316,7 +316,7 @@ def _checked(properties: Any, ss: StateSpace) -> tuple[Any, ...]:
 def _reduced(ss: Any, name: str) -> Any:
     """Section *name* of a reduced state space (:func:`analysis.reduce.report.section`): refused
     (:class:`analysis.reduce.ReductionRefused`) unless the reduction preserves it."""
-    from .reduce.report import section
+    from ..reduce.report import section
 
     return section(ss, name)
 
@@ -370,11 +370,11 @@ def marking_text(ss: StateSpace, n: int) -> tuple[tuple[str, str], ...]:
 
 def fairness(ss: StateSpace) -> FairnessProperties:
     """CPN Tools' fairness of every transition instance (in machine code when
-    numba is available: :func:`analysis.compiled.graph.fairness`)."""
+    numba is available: :func:`analysis.explore.compiled.graph.fairness`)."""
     if getattr(ss, "reduction", None) is not None:
         return _reduced(ss, "fairness")
     try:
-        from .compiled.graph import fairness as kernel
+        from ..explore.compiled.graph import fairness as kernel
     except Exception:  # noqa: BLE001 -- numba missing or broken: the numpy version
         return _fairness_numpy(ss)
     net = ss.net
@@ -438,11 +438,11 @@ def standard_report(ss: StateSpace, properties: Any = ()) -> StandardReport:
     """All five sections of the standard report for *ss*.
 
     *properties* (optional) are shown in every rendering of the report: checked
-    results (:func:`analysis.ctl.check`), formulas or formula texts (checked
+    results (:func:`analysis.logic.ctl.check`), formulas or formula texts (checked
     here), or a mapping ``{name: result, formula or text}`` that names them.
     """
     if getattr(ss, "reduction", None) is not None:  # the reduced report: preserved sections only
-        from .reduce.report import reduced_report
+        from ..reduce.report import reduced_report
 
         return reduced_report(ss, properties)  # type: ignore[return-value]
     properties = _checked(properties, ss)

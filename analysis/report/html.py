@@ -12,7 +12,7 @@ When neither Graphviz's ``dot`` nor ``graphviz-pure`` is installed the
 drawings are replaced by a note; everything else is still there.
 
 >>> import cpn
->>> from analysis.statespace import state_space
+>>> from analysis.explore.statespace import state_space
 >>> from analysis.report import standard_report
 >>> top = cpn.Module("M")
 >>> a = top.place("A", cpn.UNIT, init=[()]); b = top.place("B", cpn.UNIT)
@@ -278,7 +278,7 @@ def _merge_properties(report: Any, extra: Any) -> list[tuple[str | None, Any]]:
 
 
 def _properties(items: list[tuple[str | None, Any]], ss: Any) -> str:
-    from .ctl import CTLResult, check
+    from ..logic.ctl import CTLResult, check
 
     net = ss.net
     out = []
@@ -385,7 +385,7 @@ def render_html(report: Any, ss: Any, properties: Any = None, title: str | None 
     properties : mapping, sequence or None
         CTL properties to show: ``{name: formula}`` or a list; each formula
         is a formula object, a formula text or an already checked
-        :class:`analysis.ctl.CTLResult`.  The report's own properties
+        :class:`analysis.logic.ctl.CTLResult`.  The report's own properties
         (``standard_report(ss, properties)``) are shown first; one given here
         that is already among them is not shown twice.
     title : str, optional
@@ -396,7 +396,7 @@ def render_html(report: Any, ss: Any, properties: Any = None, title: str | None 
         Draw the SCC graph only when it has at most this many nodes.
     """
     if report is None:
-        from .report import standard_report
+        from .sections import standard_report
 
         report = standard_report(ss)
     data = _report_data(report)
@@ -415,7 +415,7 @@ def render_html(report: Any, ss: Any, properties: Any = None, title: str | None 
     scc_n = stats.get("scc_nodes")
     if drawings and scc_n is not None and scc_n <= max_scc_drawn:
         from .draw import scc_svg
-        from .scc import scc_graph
+        from ..explore.scc import scc_graph
 
         scc_html = ("<h3>SCC graph</h3><p class='note'>Terminal components are outlined in red; "
                     "small circles are trivial components (one node on no cycle).</p>"
@@ -466,6 +466,6 @@ def render_html(report: Any, ss: Any, properties: Any = None, title: str | None 
 def write_html(path: str, report: Any, ss: Any, **kwargs: Any) -> None:
     """Write :func:`render_html` to *path* (UTF-8), atomically: a failure leaves
     the previous file intact."""
-    from .files import write_atomic
+    from ..files import write_atomic
 
     write_atomic(path, render_html(report, ss, **kwargs))

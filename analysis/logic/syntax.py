@@ -1,6 +1,6 @@
 """CTL formulas: the formula objects and a recursive-descent parser for their text.
 
-Formulas are plain immutable data; :mod:`analysis.ctl` evaluates them over a
+Formulas are plain immutable data; :mod:`analysis.logic.ctl` evaluates them over a
 state space.  Build them in Python::
 
     AG(~dead)                                   # AG not dead
@@ -21,7 +21,7 @@ EF (tokens("P") >= 2) and not dead
 >>> parse("AG (not dead")
 Traceback (most recent call last):
 ...
-analysis.ctl_syntax.CTLSyntaxError: column 13: expected ')' to close '(' at column 4, found end of input
+analysis.logic.syntax.CTLSyntaxError: column 13: expected ')' to close '(' at column 4, found end of input
   AG (not dead
               ^
 
@@ -34,7 +34,7 @@ forall (c, k) in {(1, 0), (1, 1)}: AG (count("Pending", (c, k)) >= 1 -> AF (coun
 exists r in REQ: EF (count("P", r) = 2)
 
 Names of places and transitions are resolved when the formula is checked
-against a net (see :func:`analysis.ctl.check`), so a formula can be written
+against a net (see :func:`analysis.logic.ctl.check`), so a formula can be written
 once and checked on several nets.
 """
 
@@ -700,7 +700,7 @@ class Quantified(Formula):
     ``names`` are the bound variables: one (``forall r in D``) or a tuple
     pattern that destructures each value (``forall (c, k) in D``).  ``domain``
     is the name of a finite colour set (resolved against the ``domains`` given
-    to :func:`analysis.ctl.check`, then the net's colour sets) or a tuple of
+    to :func:`analysis.logic.ctl.check`, then the net's colour sets) or a tuple of
     values.  The formula is the conjunction (``forall``) or disjunction
     (``exists``) of ``body`` with the variables replaced by each value; a
     failing ``forall`` (a holding ``exists``) is explained by the first value
@@ -1567,7 +1567,7 @@ def parse(text: str) -> Formula:
     >>> parse('AG tokens("P") <')
     Traceback (most recent call last):
     ...
-    analysis.ctl_syntax.CTLSyntaxError: column 17: expected an integer expression (an integer, tokens(...), count(...)), found end of input
+    analysis.logic.syntax.CTLSyntaxError: column 17: expected an integer expression (an integer, tokens(...), count(...)), found end of input
       AG tokens("P") <
                       ^
     """

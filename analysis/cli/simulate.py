@@ -32,11 +32,11 @@ from typing import Any
 from cpn.simlog import write_log
 from cpn.simulator import RunResult, Simulator
 
-from .cli_report import count_option
-from .files import check_output_path
-from .loading import ModelLoadError, _guarded, load_model, model_files, params_for
-from .perf_render import FORMATS, plot_monitors, render_text, write_report
-from .performance import performance_report, replicate
+from .report import count_option
+from ..files import check_output_path
+from ..loading import ModelLoadError, _guarded, load_model, model_files, params_for
+from ..performance.render import FORMATS, plot_monitors, render_text, write_report
+from ..performance.replications import performance_report, replicate
 
 __all__ = ["register", "run", "DEFAULT_STEPS"]
 

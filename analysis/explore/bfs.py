@@ -3,14 +3,14 @@
 :class:`BreadthFirst` knows the model only through the transition-system
 protocol (:class:`cpn.system.TransitionSystem`: ``initial_state``,
 ``successor_keys``, ``condense``) and the states only through the public API
-of :class:`analysis.store.StateStore`.  It runs in two modes:
+of :class:`analysis.explore.store.StateStore`.  It runs in two modes:
 
 * **one process** (:meth:`BreadthFirst.run`, what :func:`analysis.state_space`
   calls): every successor is stored here, nodes and arcs are numbered from 1
   in the order found, and the stop options (nodes, arcs, seconds, a
   predicate) and Ctrl-C end the run at a node boundary;
 * **one partition of many** (:meth:`BreadthFirst.expand_level`, what every
-  worker of :mod:`analysis.parallel` calls): the current level is expanded,
+  worker of :mod:`analysis.explore.partitioned.core` calls): the current level is expanded,
   successors the partition owns are stored (they form the next level) and the
   others go to per-partition out-boxes; :meth:`BreadthFirst.receive`,
   :meth:`BreadthFirst.commit` and :meth:`BreadthFirst.abort` finish the round.

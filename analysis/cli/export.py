@@ -26,8 +26,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from .files import check_output_path
-    from .loading import load_model, model_files, params_for
+    from ..files import check_output_path
+    from ..loading import load_model, model_files, params_for
 
     check_output_path(args.out, inputs=model_files(args.model), what="--out")
     net = load_model(args.model, params_for(args.model, args.param))

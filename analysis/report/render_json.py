@@ -42,7 +42,7 @@ keyed by their CPN Tools names (``"Module'Name 1"``), in name order::
     }
 
 >>> import cpn, json
->>> from analysis.statespace import state_space
+>>> from analysis.explore.statespace import state_space
 >>> from analysis.report import standard_report
 >>> top = cpn.Module("Top")
 >>> a = top.place("A", cpn.UNIT, init=[()]); b = top.place("B", cpn.UNIT)
@@ -57,7 +57,7 @@ from __future__ import annotations
 import json
 from typing import Any
 
-from .report import StandardReport, property_decisions, property_evidence, property_name
+from .sections import StandardReport, property_decisions, property_evidence, property_name
 
 __all__ = ["render_json", "report_dict", "SCHEMA"]
 

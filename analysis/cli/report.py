@@ -2,7 +2,7 @@
 
 ``MODEL`` is resolved by :func:`analysis.loading.load_model` (``pkg.mod:attr``,
 ``file.py[:attr]`` or ``file.pnml``), with ``--param name=value`` passed to it.
-``--prop FORMULA`` (repeatable) checks CTL formulas (:mod:`analysis.ctl`);
+``--prop FORMULA`` (repeatable) checks CTL formulas (:mod:`analysis.logic.ctl`);
 the exit code is 1 when one fails, and its counterexample is printed.
 With ``--out PATH`` the report is written atomically (temporary file, then
 ``os.replace``) and a short summary goes to stdout.  ``--show dead`` prints
@@ -31,7 +31,7 @@ from typing import Any
 
 from cpn.errors import CPNError
 
-from .files import write_atomic
+from ..files import write_atomic
 
 __all__ = ["register", "run", "write_atomic", "timed_note", "dead_markings_text", "path_text"]
 
@@ -124,10 +124,10 @@ def _lazy(module: str, what: str) -> Any:
 
 
 def run(args: argparse.Namespace) -> int:
-    from .files import check_output_path
-    from .loading import load_model, model_files, params_for
-    from .report import standard_report
-    from .statespace import state_space
+    from ..files import check_output_path
+    from ..loading import load_model, model_files, params_for
+    from ..report.sections import standard_report
+    from ..explore.statespace import state_space
 
     if args.out is not None:
         check_output_path(args.out, inputs=model_files(args.model), what="--out")
@@ -135,7 +135,7 @@ def run(args: argparse.Namespace) -> int:
     claimed = {} if args.no_model_properties else dict(getattr(net, "properties", {}) or {})
     reduce = None
     if args.reduce:
-        from .reduce.explore import for_cli
+        from ..reduce.explore import for_cli
 
         reduce = for_cli(args.reduce, list(claimed.values()) + list(args.prop or ()))
     if getattr(net, "is_timed", False) and not args.condense and not (args.reduce and "sweep" in args.reduce):
@@ -152,10 +152,10 @@ def run(args: argparse.Namespace) -> int:
                               f"1..{ss.num_nodes}")
     results = []
     if args.prop or claimed:
-        ctl = _lazy("analysis.ctl", "--prop")
+        ctl = _lazy("analysis.logic.ctl", "--prop")
         for name, text in claimed.items():
             if reduce is not None:  # a declared property the reduction does not keep is noted, not checked
-                from .reduce import ReductionRefused
+                from ..reduce import ReductionRefused
 
                 try:
                     results.append(ctl.check(ss, text, name=name))
@@ -171,15 +171,15 @@ def run(args: argparse.Namespace) -> int:
         doc = report.text(source=args.model) if args.format == "text" else report.json() \
             if args.format == "json" else report.html(ss)
     elif args.format == "text":
-        from .render_text import render_text
+        from ..report.render_text import render_text
 
         doc = render_text(report, source=args.model)
     elif args.format == "json":
-        from .render_json import render_json
+        from ..report.render_json import render_json
 
         doc = render_json(report)
     else:
-        html = _lazy("analysis.html", "--format html")
+        html = _lazy("analysis.report.html", "--format html")
         doc = html.render_html(report, ss)
 
     if args.out:

@@ -1,7 +1,7 @@
 """CTL model checking over a state space, with ASK-CTL's semantics.
 
-Formulas (see :mod:`analysis.ctl_syntax` and ``docs/ctl.md``) are evaluated
-over the nodes and arcs of a :class:`~analysis.statespace.StateSpace`.  Every
+Formulas (see :mod:`analysis.logic.syntax` and ``docs/ctl.md``) are evaluated
+over the nodes and arcs of a :class:`~analysis.explore.statespace.StateSpace`.  Every
 operator is one linear pass over the compact arc arrays (backward breadth-first
 search for ``EU``/``EF``, counting for ``AU``/``AF``, pruning for ``EG``): no
 recursion over the graph, ``O(nodes + arcs)`` per subformula.
@@ -16,7 +16,7 @@ and are treated like dead ends for the temporal operators (``dead`` itself is
 true only of expanded nodes without arcs); the result says ``partial=True``.
 
 >>> import cpn
->>> from analysis.statespace import state_space
+>>> from analysis.explore.statespace import state_space
 >>> top = cpn.Module("M")
 >>> a = top.place("A", cpn.UNIT, init=[()]); b = top.place("B", cpn.UNIT)
 >>> t = top.transition("T")
@@ -37,7 +37,7 @@ True
 >>> check(ss, 'EF marked("C")')
 Traceback (most recent call last):
 ...
-analysis.ctl_syntax.CTLNameError: CTL formula EF marked("C"): net M has no place 'C' (place instances: M'A 1, M'B 1)
+analysis.logic.syntax.CTLNameError: CTL formula EF marked("C"): net M has no place 'C' (place instances: M'A 1, M'B 1)
 """
 
 from __future__ import annotations
@@ -54,7 +54,7 @@ import numpy as np
 
 from cpn import BindingElement, State
 
-from .ctl_syntax import (
+from .syntax import (
     AF,
     AG,
     AND,
@@ -426,7 +426,7 @@ class ModelChecker:
     def check(self, formula: Any, node: int = 1, name: str | None = None) -> CTLResult:
         f = as_formula(formula)
         if getattr(self.ss, "reduction", None) is not None:  # refuse what the reduction does not preserve
-            from .reduce.base import require_formula
+            from ..reduce.base import require_formula
 
             require_formula(self.ss, f, self.predicates, node)
         self._context = f
@@ -1062,7 +1062,7 @@ def check(ss: Any, formula: Any, predicates: Mapping[str, Any] | None = None, no
     if isinstance(formula, str):
         formula = parse(formula)
     if getattr(ss, "reduction", None) is not None:  # refuse what the reduction does not preserve
-        from .reduce.base import require_formula
+        from ..reduce.base import require_formula
 
         require_formula(ss, as_formula(formula), predicates, node)
     return ModelChecker(ss, predicates, domains).check(formula, node, name=name)

@@ -7,7 +7,7 @@ monitors, and collects every statistic of every data-collection monitor.
 default); :func:`t_quantile` is numpy/stdlib-only (inverse of the regularized
 incomplete beta function by bisection).  :func:`performance_report` turns a
 single run or replications into a :class:`PerformanceReport`, which
-:mod:`analysis.perf_render` renders as text, CSV, JSON and HTML.
+:mod:`analysis.performance.render` renders as text, CSV, JSON and HTML.
 
 >>> round(t_quantile(0.975, 10), 4)
 2.2281
@@ -295,7 +295,7 @@ class MonitorSummary:
 
 @dataclass
 class PerformanceReport:
-    """Data of a performance report (see :mod:`analysis.perf_render`)."""
+    """Data of a performance report (see :mod:`analysis.performance.render`)."""
 
     net_name: str
     runs: int

@@ -7,12 +7,12 @@ rebuilds the net from a :class:`ModelSpec` (an importable name and literal
 parameters -- never a pickled net or lambdas), so the same exploration runs
 in this process (``backend="inline"``), in spawned processes
 (``backend="processes"``) or on Ray actors (``backend="ray"``, see
-:mod:`analysis.distributed`).
+:mod:`analysis.explore.partitioned.ray_backend`).
 
 The exploration is level-synchronous breadth-first search: in each round
 every partition expands its frontier with the one explorer
-(:class:`analysis.explore.BreadthFirst`, over ``net.successor_keys`` and its
-own :class:`analysis.store.StateStore`) and routes the
+(:class:`analysis.explore.bfs.BreadthFirst`, over ``net.successor_keys`` and its
+own :class:`analysis.explore.store.StateStore`) and routes the
 successor states to their owners in one batch per owner; the owners
 deduplicate and keep the new states as the next frontier.  Nodes and arcs are
 counted as by :func:`analysis.state_space` (arcs are binding elements), so
@@ -60,8 +60,8 @@ from cpn import BindingElement, State
 from cpn.encoding import encode_state
 from cpn.errors import CPNError
 
-from .loading import ModelLoadError, load_model
-from .store import StateStore, fingerprint
+from ...loading import ModelLoadError, load_model
+from ..store import StateStore, fingerprint
 
 __all__ = [
     "Backend",
@@ -141,7 +141,7 @@ class ModelSpec:
     >>> ModelSpec("models.classic.philosophers:coloured", {"n": lambda: 4})
     Traceback (most recent call last):
     ...
-    analysis.parallel.ModelSpecError: ModelSpec params['n'] = <lambda> is a function; params must be plain Python literals (numbers, strings, tuples, lists, dicts) so that every worker rebuilds the same model from text
+    analysis.explore.partitioned.core.ModelSpecError: ModelSpec params['n'] = <lambda> is a function; params must be plain Python literals (numbers, strings, tuples, lists, dicts) so that every worker rebuilds the same model from text
     """
 
     target: str
@@ -267,13 +267,13 @@ def canonical_bytes(state: State) -> bytes:
 
 def state_digest(state: State) -> bytes:
     """A stable 8-byte digest of a state: the first half of its
-    :func:`analysis.store.fingerprint`."""
+    :func:`analysis.explore.store.fingerprint`."""
     return fingerprint(state)[:8]
 
 
 def partition_of(state: State, partitions: int) -> int:
     """The partition (``0 .. partitions-1``) that owns *state*
-    (what :meth:`analysis.store.StateStore.owner` gives its key)."""
+    (what :meth:`analysis.explore.store.StateStore.owner` gives its key)."""
     return int.from_bytes(state_digest(state), "little") % partitions
 
 
@@ -287,15 +287,15 @@ class PartitionWorker:
     Backends create one per partition (in a worker process or a Ray actor)
     and call its methods in rounds; the coordinator is
     :func:`partitioned_state_space`.  The exploration itself is the one
-    explorer, :class:`analysis.explore.BreadthFirst`, in partition mode;
-    batches between partitions are :meth:`analysis.store.StateStore.encode_batch`
+    explorer, :class:`analysis.explore.bfs.BreadthFirst`, in partition mode;
+    batches between partitions are :meth:`analysis.explore.store.StateStore.encode_batch`
     bytes.  Local node ids count from 0 in the order the partition stored its
     states (level by level).
     """
 
     def __init__(self, spec: ModelSpec, index: int, partitions: int, keep: str = "states",
                  condense: bool = False) -> None:
-        from .explore import BreadthFirst
+        from ..bfs import BreadthFirst
 
         self.net = spec.build()
         self.index = index
@@ -348,7 +348,7 @@ class PartitionWorker:
     def take_outboxes(self, encode: bool = True) -> tuple:
         """The batches of successor states for each partition (``None`` for this one: its own are stored).
 
-        Batches are :meth:`analysis.store.StateStore.encode_batch` bytes, or
+        Batches are :meth:`analysis.explore.store.StateStore.encode_batch` bytes, or
         lists of states with ``encode=False``.
         """
         store = self.store
@@ -402,7 +402,7 @@ class PartitionWorker:
 
     def gather(self) -> dict[str, Any]:
         """The stored states (and arcs with ``keep="graph"``), for the coordinator:
-        one :meth:`analysis.store.StateStore.encode_batch` of the partition's
+        one :meth:`analysis.explore.store.StateStore.encode_batch` of the partition's
         states (then of the arcs' targets), so they arrive with their colour
         sets' types whatever the transport (see :func:`_unpack_gathered`)."""
         store = self.store
@@ -619,7 +619,7 @@ def _make_backend(backend: str | Backend) -> Backend:
     if backend == "processes":
         return ProcessBackend()
     if backend == "ray":
-        from .distributed import RayBackend
+        from .ray_backend import RayBackend
 
         return RayBackend()
     raise CPNError(f"backend must be 'inline', 'processes', 'ray' or a Backend instance, got {backend!r}")
@@ -718,8 +718,8 @@ class PartitionedResult:
         g = self._gathered
         if g is None or any("graph" not in p for p in g):
             raise CPNError("state_space() needs the arcs: explore with keep='graph'")
-        from .statespace import StateSpace
-        from .store import ArcStore
+        from ..statespace import StateSpace
+        from ..store import ArcStore
 
         net = self.net
         store = StateStore.for_net(net)
@@ -802,7 +802,7 @@ def partitioned_state_space(
         Number of partitions (one worker each).
     backend : ``"inline"``, ``"processes"``, ``"ray"`` or a :class:`Backend`
         ``"ray"`` uses a running Ray (or starts a local one); see
-        :func:`analysis.distributed.distributed_state_space` for cluster options.
+        :func:`analysis.explore.partitioned.ray_backend.distributed_state_space` for cluster options.
     max_nodes, max_arcs : int, optional
         Stop before storing more nodes / arcs: the breadth-first level that
         would exceed the limit is undone, so the result is *Partial* with every

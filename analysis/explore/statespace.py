@@ -1,10 +1,10 @@
 """State-space exploration and the :class:`StateSpace` it produces.
 
 :func:`state_space` explores breadth-first from ``net.initial_state`` with
-the one explorer, :class:`analysis.explore.BreadthFirst`, which knows the
+the one explorer, :class:`analysis.explore.bfs.BreadthFirst`, which knows the
 net only through the transition-system protocol (``successor_keys``, with
 time condensation and the branching options) and the states only through
-:class:`analysis.store.StateStore`.  Nodes are markings (with model time for
+:class:`analysis.explore.store.StateStore`.  Nodes are markings (with model time for
 timed nets), numbered from 1 in the order found; arcs are binding elements,
 numbered from 1, so two binding elements leading to the same marking are two
 arcs (CPN Tools' count).
@@ -51,7 +51,7 @@ from typing import Any
 import cpn
 from cpn import BindingElement, MultiSet, State
 
-from .explore import BreadthFirst, check_limits
+from .bfs import BreadthFirst, check_limits
 from .store import ArcStore, StateStore
 
 __all__ = ["state_space", "StateSpace"]
@@ -348,7 +348,7 @@ def state_space(
         and only when stderr is a terminal; ``True`` always, ``False`` never.
     backend : ``"auto"``, ``"python"`` or ``"compiled"``
         ``"compiled"`` unfolds a net with finite colour sets to integer
-        vectors and explores it in machine code (:mod:`analysis.compiled`);
+        vectors and explores it in machine code (:mod:`analysis.explore.compiled`);
         ``"python"`` runs the generated per-net Python code and handles any
         net; ``"auto"`` (default) takes the compiled backend when it applies
         (``ss.backend`` says which ran, ``ss.backend_note`` why not the
@@ -363,7 +363,7 @@ def state_space(
     if backend not in BACKENDS:
         raise cpn.errors.CPNError(f"backend must be one of {', '.join(map(repr, BACKENDS))}, got {backend!r}")
     if reduce is not None:
-        from .reduce import reduced_state_space
+        from ..reduce import reduced_state_space
 
         return reduced_state_space(net, reduce, max_nodes=max_nodes, max_arcs=max_arcs, max_seconds=max_seconds,
                                    stop=stop, branching=branching, condense=condense, progress=progress,

@@ -1,6 +1,6 @@
 """Graph algorithms over a state space's arc arrays, in machine code (numba).
 
-:func:`tarjan` is the iterative Tarjan of :func:`analysis.scc.strongly_connected`
+:func:`tarjan` is the iterative Tarjan of :func:`analysis.explore.scc.strongly_connected`
 step for step -- the same components, numbered in the same completion order
 -- over numpy arrays, for state spaces of millions of nodes.
 """

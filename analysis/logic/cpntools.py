@@ -1,10 +1,10 @@
 """CPN Tools' state-space query functions under their own names.
 
 A CPN Tools user looks for ``ListDeadMarkings()`` or ``PredAllNodes``; here
-they are thin functions over a :class:`~analysis.statespace.StateSpace`, each
+they are thin functions over a :class:`~analysis.explore.statespace.StateSpace`, each
 taking the state space first (CPN Tools has one implicit state space).  The
 table is ``docs/queries.md``; the snake_case functions they call are the
-library's own API (:mod:`analysis.queries`, :mod:`analysis.report`).
+library's own API (:mod:`analysis.logic.queries`, :mod:`analysis.report`).
 
 As in CPN Tools, nodes and arcs are numbered from 1 and predicates take a
 **node** (``PredAllNodes``) or an **arc** (``PredAllArcs``) number: use
@@ -14,7 +14,7 @@ instances are named as ``cpn.Net.place`` accepts (``"Top'Place 1"``, or a
 unique bare ``"Place"``).
 
 >>> import cpn
->>> from analysis.statespace import state_space
+>>> from analysis.explore.statespace import state_space
 >>> top = cpn.Module("Top")
 >>> a = top.place("A", cpn.UNIT, init=[(), ()]); b = top.place("B", cpn.UNIT)
 >>> t = top.transition("T"); _ = top.arc(a, t, None); _ = top.arc(t, b, None)
@@ -40,9 +40,9 @@ from typing import Any
 from cpn import BindingElement, MultiSet
 
 from . import queries
-from .report import IMPARTIAL, FAIR, JUST, fairness, liveness
-from .scc import scc_graph
-from .statespace import StateSpace
+from ..report.sections import IMPARTIAL, FAIR, JUST, fairness, liveness
+from ..explore.scc import scc_graph
+from ..explore.statespace import StateSpace
 
 __all__ = [
     "InitNode", "NoOfNodes", "NoOfArcs",

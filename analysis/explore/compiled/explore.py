@@ -2,8 +2,8 @@
 
 :class:`CompiledExplorer` explores the unfolding of a net
 (:func:`cpn.unfold.unfold`) breadth-first with the machine-code kernel of
-:mod:`analysis.compiled.kernel`, and keeps the semantics of
-:meth:`analysis.explore.BreadthFirst.run` exactly: nodes and arcs numbered
+:mod:`analysis.explore.compiled.kernel`, and keeps the semantics of
+:meth:`analysis.explore.bfs.BreadthFirst.run` exactly: nodes and arcs numbered
 from 1 in the order found (the same order as the Python backend's, so the
 same numbers), stop options that end the run at a node boundary (a node
 whose expansion would pass ``max_nodes`` / ``max_arcs`` is undone),
@@ -148,8 +148,8 @@ class CompiledExplorer:
     # -- the run -----------------------------------------------------------------
     def run(self, *, max_nodes: int | None = None, max_arcs: int | None = None,
             max_seconds: float | None = None, progress: bool | None = None) -> str | None:
-        """Explore; the stop reason as :meth:`analysis.explore.BreadthFirst.run` gives it."""
-        from ..explore import _make_bar, _progress_start
+        """Explore; the stop reason as :meth:`analysis.explore.bfs.BreadthFirst.run` gives it."""
+        from ..bfs import _make_bar, _progress_start
 
         t0 = _time.perf_counter()
         if int(self.counts[1]) == 0:
@@ -309,7 +309,7 @@ def _resized(a: np.ndarray, n: int) -> np.ndarray:
 
 
 class CompiledStore:
-    """The nodes of a compiled exploration, with :class:`analysis.store.StateStore`'s
+    """The nodes of a compiled exploration, with :class:`analysis.explore.store.StateStore`'s
     read interface: node *n* is row ``n - 1``, decoded to a :class:`cpn.State`
     on demand."""
 
@@ -358,7 +358,7 @@ class CompiledStore:
         return n if 1 <= n <= len(self.rows) else None
 
     def place_column(self, place: int) -> tuple[np.ndarray, Sequence[MultiSet]]:
-        """``(ids, values)`` as :meth:`analysis.store.StateStore.place_column`: the
+        """``(ids, values)`` as :meth:`analysis.explore.store.StateStore.place_column`: the
         distinct multisets of place *place* and, per node, which one it holds."""
         if place in self._columns:
             return self._columns[place]
@@ -418,7 +418,7 @@ class CompiledStore:
 
 
 class CompiledArcs:
-    """The arcs of a compiled exploration, with :class:`analysis.store.ArcStore`'s
+    """The arcs of a compiled exploration, with :class:`analysis.explore.store.ArcStore`'s
     read interface (``src`` is made from the nodes' first arcs when asked)."""
 
     def __init__(self, dst: np.ndarray, bid: np.ndarray, elements: list, out_start: np.ndarray) -> None:

@@ -1,8 +1,8 @@
 """The Ray backend for partitioned state-space exploration.
 
-One Ray actor per partition holds a :class:`analysis.parallel.PartitionWorker`,
-which rebuilds the net from the :class:`~analysis.parallel.ModelSpec` on its
-node.  The algorithm is the one of :func:`analysis.parallel.partitioned_state_space`
+One Ray actor per partition holds a :class:`analysis.explore.partitioned.core.PartitionWorker`,
+which rebuilds the net from the :class:`~analysis.explore.partitioned.core.ModelSpec` on its
+node.  The algorithm is the one of :func:`analysis.explore.partitioned.core.partitioned_state_space`
 (level-synchronous BFS, hash partitions by a stable state digest); only the
 transport differs: each round's out-boxes are Ray objects handed from the
 expanding actor to the owning actor through the object store, never through
@@ -22,7 +22,7 @@ import os
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from .parallel import (
+from .core import (
     Backend,
     ModelSpec,
     PartitionedResult,
@@ -166,13 +166,13 @@ def distributed_state_space(
     actor_options: Mapping[str, Any] | None = None,
     **options: Any,
 ) -> PartitionedResult:
-    """Explore on Ray: :func:`~analysis.parallel.partitioned_state_space` with a :class:`RayBackend`.
+    """Explore on Ray: :func:`~analysis.explore.partitioned.core.partitioned_state_space` with a :class:`RayBackend`.
 
     *partitions* defaults to the number of CPUs of the Ray cluster.  Pass
     *backend* (a :class:`RayBackend`) to reuse actors between calls; it is
     then left open for you to :meth:`~RayBackend.close`.  Other keyword
     arguments (``max_nodes``, ``max_seconds``, ``keep`` ...) go to
-    :func:`~analysis.parallel.partitioned_state_space`.
+    :func:`~analysis.explore.partitioned.core.partitioned_state_space`.
     """
     spec = as_spec(model, params)
     own = backend is None

@@ -14,7 +14,7 @@ unique bare ``"A"``).  A path is a list of binding elements that
 too when the space was built with ``condense=True``).
 
 >>> import cpn
->>> from analysis.statespace import state_space
+>>> from analysis.explore.statespace import state_space
 >>> top = cpn.Module("Top")
 >>> a = top.place("A", cpn.UNIT, init=[(), ()]); b = top.place("B", cpn.UNIT)
 >>> t = top.transition("T"); _ = top.arc(a, t, None); _ = top.arc(t, b, None)
@@ -39,8 +39,8 @@ from typing import Any
 from cpn import BindingElement, MultiSet, State
 from cpn.errors import CPNError
 
-from .scc import scc_graph
-from .statespace import StateSpace
+from ..explore.scc import scc_graph
+from ..explore.statespace import StateSpace
 
 __all__ = [
     "reachable",

@@ -18,8 +18,8 @@ import math
 import os
 from typing import Any
 
-from .files import write_atomic
-from .performance import PerformanceReport
+from ..files import write_atomic
+from .replications import PerformanceReport
 
 __all__ = ["render_text", "render_csv", "render_json", "render_html", "write_report", "plot_monitors", "FORMATS"]
 

@@ -5,7 +5,7 @@ the first column push their value to the next line, indented, and multi-set
 bounds continue on new lines after each ``++`` -- as CPN Tools prints them.
 
 >>> import cpn
->>> from analysis.statespace import state_space
+>>> from analysis.explore.statespace import state_space
 >>> from analysis.report import standard_report
 >>> top = cpn.Module("Top")
 >>> a = top.place("A", cpn.UNIT, init=[()]); b = top.place("B", cpn.UNIT)
@@ -47,7 +47,7 @@ from typing import Any
 
 import textwrap
 
-from .report import StandardReport, property_decisions, property_evidence, property_name
+from .sections import StandardReport, property_decisions, property_evidence, property_name
 
 __all__ = ["render_text"]
 

@@ -1,7 +1,7 @@
 """The ``cpn`` command line.
 
 Subcommands are registered by small modules, one each
-(:mod:`analysis.cli_report` for ``cpn report``, :mod:`analysis.cli_simulate`
+(:mod:`analysis.cli.report` for ``cpn report``, :mod:`analysis.cli.simulate`
 for ``cpn simulate``); each exposes ``register(subparsers)``, which adds its
 parser and sets ``func`` to a function ``(args) -> exit code``.
 """
@@ -35,7 +35,7 @@ EXIT_CODES = {
     EXIT_INTERNAL: "internal error (a bug): the traceback is printed",
 }
 
-_SUBCOMMANDS = ("analysis.cli_report", "analysis.cli_simulate", "analysis.cli_export")
+_SUBCOMMANDS = ("analysis.cli.report", "analysis.cli.simulate", "analysis.cli.export")
 
 
 def build_parser() -> argparse.ArgumentParser:

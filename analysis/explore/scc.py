@@ -1,7 +1,7 @@
 """Strongly connected components of a state space, and the SCC graph.
 
 :func:`scc_graph` runs an iterative Tarjan (no recursion limit) over the
-compact arc arrays of a :class:`~analysis.statespace.StateSpace`.
+compact arc arrays of a :class:`~analysis.explore.statespace.StateSpace`.
 Components are numbered from 1 in topological order of the SCC graph, so
 component 1 contains node 1.  As in CPN Tools, the SCC graph has one arc per
 state-space arc whose ends lie in different components (so
@@ -13,7 +13,7 @@ A component is *terminal* when no arc leaves it, and *trivial* when it is a
 single node with no arc from itself to itself (it lies on no cycle).
 
 >>> import cpn
->>> from analysis.statespace import state_space
+>>> from analysis.explore.statespace import state_space
 >>> top = cpn.Module("Loop")
 >>> a = top.place("A", cpn.UNIT, init=[()]); b = top.place("B", cpn.UNIT)
 >>> c = top.place("C", cpn.UNIT)
@@ -40,7 +40,7 @@ __all__ = ["scc_graph", "SCCGraph", "strongly_connected", "has_cycle"]
 def strongly_connected(num_nodes: int, starts: Sequence[int], targets: Sequence[int]) -> tuple[Any, int]:
     """Iterative Tarjan over a CSR graph on nodes ``1 .. num_nodes``.
 
-    Runs in machine code (:func:`analysis.compiled.graph.tarjan`, the same
+    Runs in machine code (:func:`analysis.explore.compiled.graph.tarjan`, the same
     steps) when numba is available, giving a numpy array; else in Python,
     giving a list.
 

@@ -2,14 +2,14 @@
 
 States are rows of ``uint64`` words; each slot (a place and colour of the
 unfolding) is a bit field of its own width inside one word (see
-:mod:`analysis.compiled.layout`).  The kernel expands nodes breadth-first:
+:mod:`analysis.explore.compiled.layout`).  The kernel expands nodes breadth-first:
 for each unfolded transition of the first priority group with an enabled
 one, it checks the demand, fires into the next free row, hashes the row and
 finds or adds it in an open-addressing table (linear probing; each entry
 holds the row's words and its ``int32`` node number, 0 = empty, so a
 look-up touches one place in memory).  It stops at a node boundary when a buffer would
 overflow, a limit is reached or a count would not fit its field, and says
-which; the driver (:mod:`analysis.compiled.explore`) grows the buffers,
+which; the driver (:mod:`analysis.explore.compiled.explore`) grows the buffers,
 widens the fields or ends the run.
 
 Each node's expansion is a transaction: if it cannot be finished, the rows,
