@@ -7,18 +7,18 @@ Everything here is a free function over a :class:`cpn.Net` or a
 :mod:`analysis.logic.queries`, :mod:`analysis.report.render_text`,
 :mod:`analysis.report.render_json`, :mod:`analysis.logic.ctl`, :mod:`analysis.report.html`,
 :mod:`analysis.report.draw`, :mod:`analysis.report.export`, :mod:`analysis.performance`,
-:mod:`analysis.explore.partitioned.core` and :mod:`analysis.explore.partitioned.ray_backend`.  CPN Tools' query
+:mod:`analysis.explore.partitioned` and :mod:`analysis.explore.partitioned.ray_backend`.  CPN Tools' query
 functions under their own names (``ListDeadMarkings``, ``PredAllNodes``, ...)
-are in :mod:`analysis.logic.cpntools` (``docs/queries.md``).  Heavy libraries
+are in :mod:`analysis.cpntools` (``docs/queries.md``).  Heavy libraries
 (matplotlib, ray) are imported only when used.
 """
 
 from .logic.ctl import CTLError, CTLResult, check, parse
-from .explore.partitioned.ray_backend import distributed_state_space
+from .explore.partitioned import distributed_state_space
 from .report.draw import net_svg, show_net, show_state_space, state_space_svg
 from .report.export import scc_to_networkx, to_dot, to_networkx
 from .report.html import render_html, write_html
-from .explore.partitioned.core import ModelSpec, PartitionedResult, partitioned_state_space
+from .explore.partitioned import ModelSpec, PartitionedResult, partitioned_state_space
 from .performance.replications import (
     ConfidenceInterval,
     PerformanceReport,
@@ -44,7 +44,8 @@ from .logic.queries import (
     upper_integer_bound,
     upper_multiset_bound,
 )
-from .logic import ctl, cpntools, queries
+from . import cpntools
+from .logic import ctl, queries
 from .report.render_json import render_json, report_dict
 from .report.render_text import render_text
 from .report.sections import (
@@ -52,17 +53,16 @@ from .report.sections import (
     FairnessProperties,
     HomeProperties,
     LivenessProperties,
-    StandardReport,
     Statistics,
     boundedness,
     fairness,
     home_properties,
     liveness,
-    standard_report,
     statistics,
 )
 from .explore.scc import SCCGraph, scc_graph
-from .explore.statespace import StateSpace, state_space
+from .report.standard import StandardReport, standard_report
+from .explore import StateSpace, state_space
 
 __all__ = [
     # exploration

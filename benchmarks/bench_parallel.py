@@ -45,7 +45,7 @@ def _rss_hwm_kb(pid: int) -> int:
 
 def run_one(kind: str, n: int, partitions: int) -> dict:
     from analysis import state_space
-    from analysis.explore.partitioned.core import ModelSpec, partitioned_state_space
+    from analysis.explore.partitioned import ModelSpec, partitioned_state_space
 
     spec = ModelSpec(TARGET, {"n": n})
     out: dict = {"run": kind, "n": n, "partitions": partitions if kind in ("processes", "ray") else 1}

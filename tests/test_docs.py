@@ -41,7 +41,7 @@ NOT_RUN = {
 
 #: (file name, first line of the block) -> why that Python block is not run
 NOT_RUN_PYTHON = {
-    ("distributed.md", 'import ray\nfrom analysis.explore.partitioned.ray_backend import RayBackend, distributed_state_space'):
+    ("distributed.md", 'import ray\nfrom analysis.explore.partitioned import RayBackend, distributed_state_space'):
         "connects to a running Ray cluster (ray.init(address='auto')); tests/analysis/test_distributed.py "
         "runs the same calls on a local Ray",
     ("distributed.md", 'ray.init(address="ray://head-host:10001",'):

@@ -126,8 +126,8 @@ def _lazy(module: str, what: str) -> Any:
 def run(args: argparse.Namespace) -> int:
     from ..files import check_output_path
     from ..loading import load_model, model_files, params_for
-    from ..report.sections import standard_report
-    from ..explore.statespace import state_space
+    from ..report.standard import standard_report
+    from ..explore.dispatch import state_space
 
     if args.out is not None:
         check_output_path(args.out, inputs=model_files(args.model), what="--out")

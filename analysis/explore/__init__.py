@@ -14,6 +14,7 @@
 """
 
 from .scc import SCCGraph, scc_graph
-from .statespace import StateSpace, state_space
+from .dispatch import state_space
+from .statespace import StateSpace
 
 __all__ = ["state_space", "StateSpace", "scc_graph", "SCCGraph"]

@@ -10,7 +10,7 @@ of :class:`analysis.explore.store.StateStore`.  It runs in two modes:
   in the order found, and the stop options (nodes, arcs, seconds, a
   predicate) and Ctrl-C end the run at a node boundary;
 * **one partition of many** (:meth:`BreadthFirst.expand_level`, what every
-  worker of :mod:`analysis.explore.partitioned.core` calls): the current level is expanded,
+  worker of :mod:`analysis.explore.partitioned` calls): the current level is expanded,
   successors the partition owns are stored (they form the next level) and the
   others go to per-partition out-boxes; :meth:`BreadthFirst.receive`,
   :meth:`BreadthFirst.commit` and :meth:`BreadthFirst.abort` finish the round.

@@ -13,7 +13,7 @@ A component is *terminal* when no arc leaves it, and *trivial* when it is a
 single node with no arc from itself to itself (it lies on no cycle).
 
 >>> import cpn
->>> from analysis.explore.statespace import state_space
+>>> from analysis.explore import state_space
 >>> top = cpn.Module("Loop")
 >>> a = top.place("A", cpn.UNIT, init=[()]); b = top.place("B", cpn.UNIT)
 >>> c = top.place("C", cpn.UNIT)
@@ -137,6 +137,17 @@ def csr(num_nodes: int, src: Any, dst: Any) -> tuple[Any, Any]:
     return starts, dst
 
 
+def subgraph_components(num_nodes: int, src: Any, dst: Any) -> Any:
+    """The strongly connected component of every node (a numpy array indexed by
+    node, ``1 .. num_nodes``) of the graph with just these arcs (two integer
+    arrays): an arc ``src[i] -> dst[i]`` lies on a cycle iff its two ends share
+    a component.  Fairness asks this of the graph without one transition's arcs."""
+    import numpy as np
+
+    comp, _ = strongly_connected(num_nodes, *csr(num_nodes, src, dst))
+    return np.asarray(comp, dtype=np.int64)
+
+
 def has_cycle(num_nodes: int, src: Any, dst: Any) -> bool:
     """Whether the graph with these arcs (nodes ``1 .. num_nodes``) has a cycle
     (a self-loop counts)."""
@@ -148,8 +159,7 @@ def has_cycle(num_nodes: int, src: Any, dst: Any) -> bool:
         return False
     if np.any(src == dst):
         return True
-    comp, _ = strongly_connected(num_nodes, *csr(num_nodes, src, dst))
-    ca = np.asarray(comp, dtype=np.int64)
+    ca = subgraph_components(num_nodes, src, dst)
     return bool(np.any(ca[src] == ca[dst]))
 
 
@@ -192,7 +202,7 @@ class SCCGraph:
 
     def component(self, n: int) -> int:
         """The component of node *n*."""
-        self.state_space._check_node(n)
+        self.state_space.check_node(n)
         return int(self._comp[n])
 
     def members(self, c: int) -> list[int]:
@@ -231,10 +241,13 @@ class SCCGraph:
 
 
 def scc_graph(ss: Any) -> SCCGraph:
-    """The SCC graph of state space *ss* (cached on *ss*)."""
-    cached = getattr(ss, "_scc", None)
-    if cached is not None:
-        return cached
+    """The SCC graph of state space *ss* (built once: :meth:`StateSpace.derived`)."""
+    if hasattr(ss, "derived"):
+        return ss.derived("scc graph", _build_scc_graph)  # type: ignore[no-any-return]
+    return _build_scc_graph(ss)
+
+
+def _build_scc_graph(ss: Any) -> SCCGraph:
     import numpy as np
 
     t0 = _time.perf_counter()
@@ -244,5 +257,4 @@ def scc_graph(ss: Any) -> SCCGraph:
     comp = np.where(comp > 0, count + 1 - comp, 0)
     g = SCCGraph(ss, comp, count, 0.0)
     g.seconds = _time.perf_counter() - t0
-    ss._scc = g
     return g

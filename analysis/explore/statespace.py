@@ -1,49 +1,18 @@
-"""State-space exploration and the :class:`StateSpace` it produces.
+"""The :class:`StateSpace`: the one door to an explored graph's nodes, arcs and indexes.
 
-:func:`state_space` explores breadth-first from ``net.initial_state`` with
-the one explorer, :class:`analysis.explore.bfs.BreadthFirst`, which knows the
-net only through the transition-system protocol (``successor_keys``, with
-time condensation and the branching options) and the states only through
-:class:`analysis.explore.store.StateStore`.  Nodes are markings (with model time for
-timed nets), numbered from 1 in the order found; arcs are binding elements,
-numbered from 1, so two binding elements leading to the same marking are two
-arcs (CPN Tools' count).
-
-Stop options (``max_nodes``, ``max_arcs``, ``max_seconds``, ``stop``) and
-Ctrl-C give a *Partial* space, never an exception.  A Partial space keeps one
-invariant: nodes ``1 .. ss.num_expanded`` are fully expanded (all their arcs
-are stored) and the later nodes have no out arcs stored at all.  A node whose
-expansion was cut by a limit is rolled back (its arcs and the nodes only it
-found are dropped), so ``max_nodes`` / ``max_arcs`` are never exceeded.
-
->>> import cpn
->>> PH = cpn.colours.index("PH", 1, 3)
->>> p = cpn.var("p", PH)
->>> top = cpn.Module("Phil")
->>> think = top.place("Think", PH, init=PH.all())
->>> eat = top.place("Eat", PH)
->>> sticks = top.place("Sticks", PH, init=PH.all())
->>> take = top.transition("Take"); put = top.transition("Put")
->>> _ = top.arc(think, take, p); _ = top.arc(take, eat, p)
->>> _ = top.arc(sticks, take, lambda p: cpn.ms(p, PH.succ(p)))
->>> _ = top.arc(eat, put, p); _ = top.arc(put, think, p)
->>> _ = top.arc(put, sticks, lambda p: cpn.ms(p, PH.succ(p)))
->>> ss = state_space(cpn.Net(top))
->>> ss.status, ss.num_nodes, ss.num_arcs
-('Full', 4, 6)
->>> ss.out_arcs(1), ss.successors(1)
-([1, 2, 3], [2, 3, 4])
->>> ss.arc(1)
-(1, 2, (Phil'Take 1, <p=ph(1)>))
->>> ss.path_to(3)
-[(Phil'Take 1, <p=ph(2)>)]
->>> state_space(ss.net, max_nodes=2).status
-'Partial'
+Nodes are markings (with model time for timed nets), numbered from 1 in the
+order found; arcs are binding elements, numbered from 1, so two binding
+elements leading to the same marking are two arcs (CPN Tools' count).  The
+markings are kept in a :class:`analysis.explore.store.StateStore` (the only
+code that knows its layout) and the arcs in compact arrays; the in/out
+indexes that the SCC graph, CTL and the report sections need are built once,
+on first use, and cached here (:meth:`StateSpace.out_index`,
+:meth:`StateSpace.in_index`).  :func:`analysis.explore.dispatch.state_space`
+builds one.
 """
 
 from __future__ import annotations
 
-import time as _time
 from array import array
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
@@ -51,10 +20,9 @@ from typing import Any
 import cpn
 from cpn import BindingElement, MultiSet, State
 
-from .bfs import BreadthFirst, check_limits
 from .store import ArcStore, StateStore
 
-__all__ = ["state_space", "StateSpace"]
+__all__ = ["StateSpace"]
 
 class StateSpace:
     """A state space: nodes, arcs, and how the exploration ended.
@@ -108,6 +76,7 @@ class StateSpace:
         self.num_arcs = len(arcs)
         self.num_expanded = len(out_start) - 2
         self._in: tuple[list[int], list[int]] | None = None
+        self._derived: dict[str, Any] = {}
         self._starts: list[int] | None = None
         self._np: dict[str, Any] = {}
 
@@ -118,19 +87,27 @@ class StateSpace:
     def arcs(self) -> range:
         return range(1, self.num_arcs + 1)
 
-    def _check_node(self, n: int) -> None:
+    def check_node(self, n: int) -> None:
+        """Raise :class:`cpn.UnknownElementError` unless *n* is a node number of this space."""
         if not (isinstance(n, int) and 1 <= n <= self.num_nodes):
             raise cpn.UnknownElementError(
                 f"no node {n!r} in this state space; nodes are 1..{self.num_nodes}"
             )
 
-    def _check_arc(self, a: int) -> None:
+    def check_arc(self, a: int) -> None:
+        """Raise :class:`cpn.UnknownElementError` unless *a* is an arc number of this space."""
         if not (isinstance(a, int) and 1 <= a <= self.num_arcs):
             raise cpn.UnknownElementError(f"no arc {a!r} in this state space; arcs are 1..{self.num_arcs}")
 
+    def key(self, n: int) -> Any:
+        """A hashable key of node *n*'s marking, from the store: two nodes have equal
+        keys iff they have equal markings (within one state space)."""
+        self.check_node(n)
+        return self._store.key_of(n)
+
     def state(self, n: int) -> State:
         """The state (marking and model time) of node *n*."""
-        self._check_node(n)
+        self.check_node(n)
         return self._store.state_of(n)
 
     def states(self) -> Iterator[State]:
@@ -160,23 +137,23 @@ class StateSpace:
         """Whether all arcs out of node *n* are in the space (not so for nodes
         never expanded in a Partial space, nor for nodes whose binding elements
         a branching option dropped)."""
-        self._check_node(n)
+        self.check_node(n)
         return n <= self.num_expanded and n not in self.cut_nodes
 
     # -- arcs -----------------------------------------------------------------
     def arc(self, a: int) -> tuple[int, int, BindingElement]:
         """``(source node, target node, binding element)`` of arc *a*."""
-        self._check_arc(a)
+        self.check_arc(a)
         arcs = self._arcs
         return int(arcs.src[a - 1]), int(arcs.dst[a - 1]), arcs.elements[arcs.bid[a - 1]]
 
     def binding_element(self, a: int) -> BindingElement:
-        self._check_arc(a)
+        self.check_arc(a)
         return self._arcs.elements[self._arcs.bid[a - 1]]
 
     def out_arcs(self, n: int) -> list[int]:
         """The arcs out of node *n* (empty for a node that was not expanded)."""
-        self._check_node(n)
+        self.check_node(n)
         if n > self.num_expanded:
             return []
         s = self._out_start
@@ -184,8 +161,8 @@ class StateSpace:
 
     def in_arcs(self, n: int) -> list[int]:
         """The arcs into node *n*."""
-        self._check_node(n)
-        starts, order = self._in_index()
+        self.check_node(n)
+        starts, order = self.in_index()
         return [a + 1 for a in order[starts[n]:starts[n + 1]]]
 
     def successors(self, n: int) -> list[int]:
@@ -199,7 +176,7 @@ class StateSpace:
         return list(dict.fromkeys(int(src[a - 1]) for a in self.in_arcs(n)))
 
     def out_degree(self, n: int) -> int:
-        self._check_node(n)
+        self.check_node(n)
         if n > self.num_expanded:
             return 0
         return int(self._out_start[n + 1] - self._out_start[n])
@@ -255,7 +232,11 @@ class StateSpace:
             self._np[key] = v
         return self._np[key]
 
-    def _in_index(self) -> tuple[list[int], list[int]]:
+    def in_index(self) -> tuple[list[int], list[int]]:
+        """The arcs by target node, built once: ``(starts, order)``, where node
+        *n*'s in arcs are the 0-based arc positions ``order[starts[n]:starts[n+1]]``
+        (arc number = position + 1), in arc order.  The out index needs no
+        building: :meth:`arc_starts` (arcs are stored by source node)."""
         if self._in is None:
             import numpy as np
 
@@ -264,6 +245,16 @@ class StateSpace:
             starts = np.searchsorted(dst[order], np.arange(self.num_nodes + 2))
             self._in = (starts.tolist(), order.tolist())
         return self._in
+
+    def derived(self, key: str, build: Callable[[StateSpace], Any]) -> Any:
+        """Data derived from this state space (its SCC graph, CTL's arrays ...),
+        built by ``build(self)`` on first use and kept: the one cache of a state
+        space, so that each index is built once whoever asks for it."""
+        try:
+            return self._derived[key]
+        except KeyError:
+            value = self._derived[key] = build(self)
+            return value
 
     # -- simple properties -------------------------------------------------------
     def dead_markings(self) -> list[int]:
@@ -279,7 +270,7 @@ class StateSpace:
 
     def path_to(self, n: int) -> list[BindingElement]:
         """A shortest occurrence sequence from node 1 to node *n* (BFS parents)."""
-        self._check_node(n)
+        self.check_node(n)
         arcs = self._arcs
         out = []
         while n != 1:
@@ -291,7 +282,7 @@ class StateSpace:
 
     def nodes_in_path(self, n: int) -> list[int]:
         """The nodes of :meth:`path_to` *n*, from 1 to *n*."""
-        self._check_node(n)
+        self.check_node(n)
         out = [n]
         while n != 1:
             n = int(self._arcs.src[int(self._parent_arc[n]) - 1])
@@ -306,101 +297,3 @@ class StateSpace:
         why = f" ({self.stop_reason})" if self.stop_reason else ""
         return (f"<state space of {self.net.name}: {self.num_nodes} nodes, {self.num_arcs} arcs, "
                 f"{self.status}{why}>")
-
-
-BACKENDS = ("auto", "python", "compiled")
-
-
-def state_space(
-    net: cpn.Net,
-    *,
-    max_nodes: int | None = None,
-    max_arcs: int | None = None,
-    max_seconds: float | None = None,
-    stop: Callable[[State], bool] | None = None,
-    branching: int | Callable[[BindingElement], bool] | None = None,
-    condense: bool = False,
-    progress: bool | None = None,
-    backend: str = "auto",
-    reduce: Any = None,
-) -> StateSpace:
-    """Explore the state space of *net* breadth-first.
-
-    Parameters
-    ----------
-    net : cpn.Net
-    max_nodes, max_arcs : int, optional
-        Stop before storing more nodes / arcs than this (CPN Tools' stop options).
-    max_seconds : float, optional
-        Stop after this much wall-clock time.
-    stop : callable, optional
-        ``stop(state) -> bool``; exploration stops once a node satisfying it is
-        found (the node is kept; the node being expanded is finished).
-    branching : int or callable, optional
-        An ``int`` *k*: at most *k* binding elements of each transition
-        instance per node (the first found).  A callable: only binding
-        elements for which it returns true.  Dropping any makes the space
-        Partial (``stop_reason == "branching"`` unless another stop came first).
-    condense : bool
-        Timed nets: apply ``net.condense`` to every state (time-equivalence).
-    progress : bool, optional
-        ``None`` shows a tqdm bar only once the run takes more than 1.5 s,
-        and only when stderr is a terminal; ``True`` always, ``False`` never.
-    backend : ``"auto"``, ``"python"`` or ``"compiled"``
-        ``"compiled"`` unfolds a net with finite colour sets to integer
-        vectors and explores it in machine code (:mod:`analysis.explore.compiled`);
-        ``"python"`` runs the generated per-net Python code and handles any
-        net; ``"auto"`` (default) takes the compiled backend when it applies
-        (``ss.backend`` says which ran, ``ss.backend_note`` why not the
-        compiled one).  Both give the same nodes, numbered alike, and the
-        same arcs.
-
-    Returns
-    -------
-    StateSpace
-    """
-    check_limits(max_nodes, max_arcs, max_seconds, branching)
-    if backend not in BACKENDS:
-        raise cpn.errors.CPNError(f"backend must be one of {', '.join(map(repr, BACKENDS))}, got {backend!r}")
-    if reduce is not None:
-        from ..reduce import reduced_state_space
-
-        return reduced_state_space(net, reduce, max_nodes=max_nodes, max_arcs=max_arcs, max_seconds=max_seconds,
-                                   stop=stop, branching=branching, condense=condense, progress=progress,
-                                   backend=backend)
-    note = None
-    if backend != "python":
-        from . import compiled
-
-        note = compiled.why_not(net, stop=stop, branching=branching, condense=condense)
-        unfolding = None
-        if note is None:
-            from cpn.unfold import NotUnfoldable, unfold
-
-            try:
-                unfolding = unfold(net)
-            except NotUnfoldable as e:
-                note = str(e)
-        if note is None:
-            from .compiled.explore import CountOverflow
-
-            try:
-                return compiled.compiled_state_space(net, unfolding, max_nodes=max_nodes, max_arcs=max_arcs,
-                                                     max_seconds=max_seconds, progress=progress)
-            except CountOverflow as e:
-                if backend == "compiled":
-                    raise
-                note = str(e)
-        if backend == "compiled":
-            raise cpn.errors.CPNError(f"backend='compiled' cannot explore net {getattr(net, 'name', net)!r}: {note}")
-    t0 = _time.perf_counter()
-    bfs = BreadthFirst(net, condense=condense, branching=branching)
-    stop_reason = bfs.run(max_nodes=max_nodes, max_arcs=max_arcs, max_seconds=max_seconds, stop=stop,
-                          progress=progress)
-    status = "Full" if stop_reason is None else "Partial"
-    out_start = bfs.out_start if len(bfs.store) else array("i", [0])
-    parent_arc = bfs.parent_arc if len(bfs.store) else array("i", [0])
-    ss = StateSpace(net, bfs.store, bfs.arcs, out_start, parent_arc, status, stop_reason,
-                    _time.perf_counter() - t0, bfs.condense, frozenset(bfs.cut_nodes))
-    ss.backend_note = note
-    return ss

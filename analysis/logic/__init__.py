@@ -4,13 +4,12 @@
 * :mod:`.parser` -- the text form of formulas (``AG(...)``, ``EF ...``);
 * :mod:`.ctl` -- the model checker, with witnesses and counterexamples;
 * :mod:`.queries` -- the standard query functions (dead markings, bounds,
-  paths, searches);
-* :mod:`.cpntools` -- the same queries under CPN Tools' names
-  (``ListDeadMarkings``, ``PredAllNodes``, ...).
+  paths, searches); CPN Tools' names for them (``ListDeadMarkings``, ...)
+  are in :mod:`analysis.cpntools`.
 """
 
-from . import cpntools, queries
+from . import queries
 from .ctl import CTLError, CTLResult, check, parse
 from .queries import *  # noqa: F403  (the query functions, listed in queries.__all__)
 
-__all__ = ["check", "parse", "CTLResult", "CTLError", "cpntools", "queries", *queries.__all__]
+__all__ = ["check", "parse", "CTLResult", "CTLError", "queries", *queries.__all__]

@@ -16,7 +16,7 @@ and are treated like dead ends for the temporal operators (``dead`` itself is
 true only of expanded nodes without arcs); the result says ``partial=True``.
 
 >>> import cpn
->>> from analysis.explore.statespace import state_space
+>>> from analysis.explore import state_space
 >>> top = cpn.Module("M")
 >>> a = top.place("A", cpn.UNIT, init=[()]); b = top.place("B", cpn.UNIT)
 >>> t = top.transition("T")
@@ -186,12 +186,17 @@ class _Graph:
         self.src, self.dst, self.eids, self.elements = src, dst, eids, elements
         self.m = len(src)
         self.outdeg = np.bincount(src, minlength=n + 1)[: n + 1] if self.m else np.zeros(n + 1, dtype=np.int64)
-        order = np.argsort(src, kind="stable")
-        self.out_order = order.tolist()
-        self.out_starts = np.searchsorted(src[order], np.arange(n + 2)).tolist()
-        iorder = np.argsort(dst, kind="stable")
-        self.in_order = iorder.tolist()
-        self.in_starts = np.searchsorted(dst[iorder], np.arange(n + 2)).tolist()
+        if hasattr(ss, "in_index"):  # a StateSpace: its indexes, built once
+            self.out_order = range(self.m)  # arcs are stored by source node
+            self.out_starts = ss.arc_starts()
+            self.in_starts, self.in_order = ss.in_index()
+        else:
+            order = np.argsort(src, kind="stable")
+            self.out_order = order.tolist()
+            self.out_starts = np.searchsorted(src[order], np.arange(n + 2)).tolist()
+            iorder = np.argsort(dst, kind="stable")
+            self.in_order = iorder.tolist()
+            self.in_starts = np.searchsorted(dst[iorder], np.arange(n + 2)).tolist()
         self.src_l = src.tolist()
         self.dst_l = dst.tolist()
         if hasattr(ss, "is_expanded"):
@@ -224,6 +229,8 @@ _GRAPHS: "weakref.WeakKeyDictionary[Any, _Graph]" = weakref.WeakKeyDictionary()
 
 
 def _graph(ss: Any) -> _Graph:
+    if hasattr(ss, "derived"):  # a StateSpace keeps it (built once)
+        return ss.derived("ctl graph", _Graph)  # type: ignore[no-any-return]
     try:
         g = _GRAPHS.get(ss)
     except TypeError:
@@ -426,9 +433,7 @@ class ModelChecker:
     def check(self, formula: Any, node: int = 1, name: str | None = None) -> CTLResult:
         f = as_formula(formula)
         if getattr(self.ss, "reduction", None) is not None:  # refuse what the reduction does not preserve
-            from ..reduce.base import require_formula
-
-            require_formula(self.ss, f, self.predicates, node)
+            self.ss.reduction.require_formula(self.ss, f, self.predicates, node)
         self._context = f
         g = self.g
         if not (isinstance(node, int) and 1 <= node <= g.n):
@@ -1062,9 +1067,7 @@ def check(ss: Any, formula: Any, predicates: Mapping[str, Any] | None = None, no
     if isinstance(formula, str):
         formula = parse(formula)
     if getattr(ss, "reduction", None) is not None:  # refuse what the reduction does not preserve
-        from ..reduce.base import require_formula
-
-        require_formula(ss, as_formula(formula), predicates, node)
+        ss.reduction.require_formula(ss, as_formula(formula), predicates, node)
     return ModelChecker(ss, predicates, domains).check(formula, node, name=name)
 
 

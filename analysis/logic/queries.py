@@ -14,7 +14,7 @@ unique bare ``"A"``).  A path is a list of binding elements that
 too when the space was built with ``condense=True``).
 
 >>> import cpn
->>> from analysis.explore.statespace import state_space
+>>> from analysis.explore import state_space
 >>> top = cpn.Module("Top")
 >>> a = top.place("A", cpn.UNIT, init=[(), ()]); b = top.place("B", cpn.UNIT)
 >>> t = top.transition("T"); _ = top.arc(a, t, None); _ = top.arc(t, b, None)
@@ -66,8 +66,8 @@ class NoPathError(CPNError, LookupError):
 
 def reachable(ss: StateSpace, a: int, b: int) -> bool:
     """Whether node *b* is reachable from node *a* (by zero or more arcs)."""
-    ss._check_node(a)
-    ss._check_node(b)
+    ss.check_node(a)
+    ss.check_node(b)
     g = scc_graph(ss)
     if g._comp[a] == g._comp[b]:
         return True
@@ -174,7 +174,7 @@ def home_markings(ss: StateSpace) -> list[int]:
 
 def is_home_marking(ss: StateSpace, n: int) -> bool:
     """Whether node *n* is reachable from every node."""
-    ss._check_node(n)
+    ss.check_node(n)
     g = scc_graph(ss)
     return len(g.terminal) == 1 and g._comp[n] == g.terminal[0]
 
@@ -190,7 +190,7 @@ def _target_node(ss: StateSpace, target: int | Callable[[State], bool]) -> int:
         if not found:
             raise NoPathError("no node of the state space satisfies the predicate")
         return found[0]
-    ss._check_node(target)
+    ss.check_node(target)
     return target
 
 

@@ -19,21 +19,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-from cpn.errors import CPNError
+from .errors import SECTIONS, ReductionError, ReductionRefused
 
 __all__ = ["Reduction", "ReductionError", "ReductionRefused", "SECTIONS", "require", "require_formula"]
-
-SECTIONS = ("statistics", "boundedness", "home", "dead markings", "dead transitions", "live transitions",
-            "fairness")
-
-
-class ReductionError(CPNError, ValueError):
-    """A reduction asked for a net or with options it cannot handle."""
-
-
-class ReductionRefused(CPNError, ValueError):
-    """A report section or formula that the reduction of a state space does not preserve."""
-
 
 @dataclass
 class Reduction:
@@ -89,6 +77,31 @@ class Reduction:
         return (f"by {self.title().removeprefix('reduced by ')}, which keep "
                 f"{', '.join(self.preserves) or 'no report section'}; explore without reduce= for {what}")
 
+    def section(self, ss: Any, name: str) -> Any:
+        """Report section *name* of the reduced *ss* (:func:`analysis.reduce.report.section`):
+        refused unless this reduction preserves it."""
+        from .report import section
+
+        return section(ss, name)
+
+    def report(self, ss: Any, properties: Any = ()) -> Any:
+        """The report of the reduced *ss*: the sections it preserves, the others refused."""
+        from .report import reduced_report
+
+        return reduced_report(ss, properties)
+
+    def require_formula(self, ss: Any, formula: Any, predicates: Any = None, node: int = 1) -> None:
+        """Raise :class:`ReductionRefused` if the verdict of CTL *formula* in *node*
+        of the reduced *ss* might differ from that in the full state space."""
+        from .formulas import refusal
+
+        why = refusal(self, formula, predicates or {}, ss.net, node)
+        if why is not None:
+            text = formula.pretty() if callable(getattr(formula, "pretty", None)) else str(formula)
+            e = self.refuse(f"CTL formula {text} ({why})")
+            e.reason = f"{why} ({self.title()})"  # type: ignore[attr-defined]
+            raise e
+
     def require(self, section: str) -> None:
         if section not in SECTIONS:  # pragma: no cover - a programming error
             raise ValueError(f"unknown report section {section!r}; sections are {SECTIONS}")
@@ -108,13 +121,5 @@ def require_formula(ss: Any, formula: Any, predicates: Any = None, node: int = 1
     """Raise :class:`ReductionRefused` if the verdict of CTL *formula* in *node*
     of the reduced *ss* might differ from that in the full state space."""
     r = getattr(ss, "reduction", None)
-    if r is None:
-        return
-    from .formulas import refusal
-
-    why = refusal(r, formula, predicates or {}, ss.net, node)
-    if why is not None:
-        text = formula.pretty() if callable(getattr(formula, "pretty", None)) else str(formula)
-        e = r.refuse(f"CTL formula {text} ({why})")
-        e.reason = f"{why} ({r.title()})"  # type: ignore[attr-defined]
-        raise e
+    if r is not None:
+        r.require_formula(ss, formula, predicates, node)

@@ -21,9 +21,12 @@ import html as _html
 import json
 import time as _time
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from .base import Reduction, ReductionRefused
+from .errors import ReductionRefused
+
+if TYPE_CHECKING:
+    from .errors import Reduction
 
 __all__ = ["ReducedReport", "Refused", "reduced_report", "section"]
 

@@ -44,7 +44,7 @@ from typing import Any
 
 from cpn import State
 
-from .base import ReductionError
+from .errors import ReductionError
 
 __all__ = ["StubbornSystem"]
 

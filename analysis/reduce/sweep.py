@@ -43,7 +43,7 @@ from typing import Any
 
 from cpn import MultiSet, State
 
-from .base import ReductionError, ReductionRefused
+from .errors import ReductionError, ReductionRefused
 
 __all__ = ["sweep_line", "SweepLineResult"]
 

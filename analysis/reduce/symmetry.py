@@ -55,7 +55,7 @@ from typing import Any
 
 from cpn import MultiSet, State
 
-from .base import ReductionError
+from .errors import ReductionError
 
 __all__ = ["SymmetrySystem", "symmetric_boundedness"]
 
@@ -422,7 +422,7 @@ class SymmetrySystem:
     # -- figures ------------------------------------------------------------------------
     def orbit_size(self, ss: Any, n: int) -> int:
         """The size of the orbit of node *n* of the quotient *ss*."""
-        key = ss._store.key_of(n) if hasattr(ss, "_store") else ss.store.key_of(n)
+        key = ss.key(n)
         o = self._orbits.get(key)
         if o is None:
             o = self._orbits[key] = self.canonical(ss.state(n)[0])[1]

@@ -1,7 +1,7 @@
 """Exporting a state space and its SCC graph: networkx graphs and DOT text.
 
 >>> import cpn
->>> from analysis.explore.statespace import state_space
+>>> from analysis.explore import state_space
 >>> top = cpn.Module("M")
 >>> a = top.place("A", cpn.UNIT, init=[()]); b = top.place("B", cpn.UNIT)
 >>> t = top.transition("T")

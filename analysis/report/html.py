@@ -12,7 +12,7 @@ When neither Graphviz's ``dot`` nor ``graphviz-pure`` is installed the
 drawings are replaced by a note; everything else is still there.
 
 >>> import cpn
->>> from analysis.explore.statespace import state_space
+>>> from analysis.explore import state_space
 >>> from analysis.report import standard_report
 >>> top = cpn.Module("M")
 >>> a = top.place("A", cpn.UNIT, init=[()]); b = top.place("B", cpn.UNIT)
@@ -378,9 +378,9 @@ def render_html(report: Any, ss: Any, properties: Any = None, title: str | None 
 
     Parameters
     ----------
-    report : StandardReport, dict or None
-        The standard report (:func:`analysis.report.standard_report`), its
-        dictionary form, or ``None`` to compute it from *ss*.
+    report : StandardReport or dict
+        The standard report (:func:`analysis.report.standard.standard_report`)
+        or its dictionary form.
     ss : StateSpace
     properties : mapping, sequence or None
         CTL properties to show: ``{name: formula}`` or a list; each formula
@@ -395,10 +395,8 @@ def render_html(report: Any, ss: Any, properties: Any = None, title: str | None 
     max_scc_drawn : int
         Draw the SCC graph only when it has at most this many nodes.
     """
-    if report is None:
-        from .sections import standard_report
-
-        report = standard_report(ss)
+    if not (isinstance(report, Mapping) or hasattr(report, "statistics")):
+        raise TypeError(f"render_html needs a report (standard_report(ss)) as its first argument, got {report!r}")
     data = _report_data(report)
     net = ss.net
     title = title or f"State space report: {net.name}"

@@ -42,7 +42,7 @@ keyed by their CPN Tools names (``"Module'Name 1"``), in name order::
     }
 
 >>> import cpn, json
->>> from analysis.explore.statespace import state_space
+>>> from analysis.explore import state_space
 >>> from analysis.report import standard_report
 >>> top = cpn.Module("Top")
 >>> a = top.place("A", cpn.UNIT, init=[()]); b = top.place("B", cpn.UNIT)
@@ -55,9 +55,12 @@ keyed by their CPN Tools names (``"Module'Name 1"``), in name order::
 from __future__ import annotations
 
 import json
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from .sections import StandardReport, property_decisions, property_evidence, property_name
+from .properties import property_decisions, property_evidence, property_name
+
+if TYPE_CHECKING:
+    from .standard import StandardReport
 
 __all__ = ["render_json", "report_dict", "SCHEMA"]
 

@@ -5,7 +5,7 @@ the first column push their value to the next line, indented, and multi-set
 bounds continue on new lines after each ``++`` -- as CPN Tools prints them.
 
 >>> import cpn
->>> from analysis.explore.statespace import state_space
+>>> from analysis.explore import state_space
 >>> from analysis.report import standard_report
 >>> top = cpn.Module("Top")
 >>> a = top.place("A", cpn.UNIT, init=[()]); b = top.place("B", cpn.UNIT)
@@ -43,11 +43,14 @@ from __future__ import annotations
 
 import time as _time
 from collections.abc import Iterable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import textwrap
 
-from .sections import StandardReport, property_decisions, property_evidence, property_name
+from .properties import property_decisions, property_evidence, property_name
+
+if TYPE_CHECKING:
+    from .standard import StandardReport
 
 __all__ = ["render_text"]
 

@@ -29,7 +29,7 @@ Transition and place instances appear by their CPN Tools names
 (``Module'Name 1``), in name order.  Timestamps are ignored in bounds.
 
 >>> import cpn
->>> from analysis.explore.statespace import state_space
+>>> from analysis.explore import state_space
 >>> PH = cpn.colours.index("PH", 1, 3)
 >>> p = cpn.var("p", PH)
 >>> top = cpn.Module("Phil")
@@ -37,7 +37,9 @@ Transition and place instances appear by their CPN Tools names
 >>> take = top.transition("Take"); put = top.transition("Put")
 >>> _ = top.arc(think, take, p); _ = top.arc(take, eat, p)
 >>> _ = top.arc(eat, put, p); _ = top.arc(put, think, p)
->>> r = standard_report(state_space(cpn.Net(top)))
+>>> ss = state_space(cpn.Net(top))
+>>> from analysis.report.standard import standard_report
+>>> r = standard_report(ss)
 >>> r.statistics.nodes, r.statistics.arcs, r.statistics.scc_nodes
 (8, 24, 1)
 >>> r.boundedness.integer["Phil'Eat 1"]
@@ -58,7 +60,7 @@ import numpy as np
 from cpn import MultiSet
 
 from ..logic.queries import home_markings, multiset_bounds
-from ..explore.scc import csr, scc_graph, strongly_connected
+from ..explore.scc import scc_graph, subgraph_components
 from ..explore.statespace import StateSpace
 
 __all__ = [
@@ -67,18 +69,13 @@ __all__ = [
     "HomeProperties",
     "LivenessProperties",
     "FairnessProperties",
-    "StandardReport",
     "statistics",
     "boundedness",
     "home_properties",
     "liveness",
     "fairness",
-    "standard_report",
-    "property_evidence",
     "marking_text",
     "DEAD_MARKINGS_SHOWN",
-    "property_name",
-    "property_decisions",
     "IMPARTIAL",
     "FAIR",
     "JUST",
@@ -151,44 +148,6 @@ class FairnessProperties:
         return self.per_transition[transition]
 
 
-@dataclass(frozen=True)
-class StandardReport:
-    """The five sections of CPN Tools' standard report (and checked properties, if any)."""
-
-    net_name: str
-    statistics: Statistics
-    boundedness: Boundedness
-    home: HomeProperties
-    liveness: LivenessProperties
-    fairness: FairnessProperties
-    properties: tuple[Any, ...] = field(default=())
-
-    def text(self, **kwargs: Any) -> str:
-        """The report as CPN Tools' text (:func:`analysis.report.render_text.render_text`); ``print(report)`` too."""
-        from .render_text import render_text
-
-        return render_text(self, **kwargs)
-
-    def json(self, indent: int | None = 2) -> str:
-        """The report as a JSON document (:func:`analysis.report.render_json.render_json`)."""
-        from .render_json import render_json
-
-        return render_json(self, indent=indent)
-
-    def to_dict(self) -> dict[str, Any]:
-        """The report as plain JSON-ready data (:func:`analysis.report.render_json.report_dict`)."""
-        from .render_json import report_dict
-
-        return report_dict(self)
-
-    def html(self, ss: StateSpace, **kwargs: Any) -> str:
-        """The report as one self-contained HTML page (:func:`analysis.report.html.render_html`)."""
-        from .html import render_html
-
-        return render_html(self, ss, **kwargs)
-
-    def __str__(self) -> str:
-        return self.text()
 
 
 def statistics(ss: StateSpace) -> Statistics:
@@ -251,74 +210,18 @@ def boundedness(ss: StateSpace) -> Boundedness:
     )
 
 
-def property_evidence(r: Any) -> tuple[str, bool, list[int] | None, list[int] | None, list[Any]]:
-    """``(formula text, holds, witness nodes, counterexample nodes, path)`` of a
-    checked property (an :class:`analysis.logic.ctl.CTLResult` or alike)."""
-    f = getattr(r, "formula", r)
-    text = f.pretty() if callable(getattr(f, "pretty", None)) else f.text() if callable(getattr(f, "text", None)) \
-        else str(f)
-    holds = bool(getattr(r, "holds", False))
-    kind = getattr(r, "kind", None)
-    nodes = getattr(r, "nodes", None)
-    witness = getattr(r, "witness", None)
-    counter = getattr(r, "counterexample", None)
-    if kind == "witness" and nodes is not None:
-        witness = nodes
-    elif kind == "counterexample" and nodes is not None:
-        counter = nodes
-    witness = None if witness is None else [int(n) for n in witness]
-    counter = None if counter is None else [int(n) for n in counter]
-    return text, holds, witness, counter, list(getattr(r, "path", None) or [])
 
 
-def property_name(r: Any) -> str | None:
-    """The name a checked property was given (``check(..., name=...)``, a net's declared properties)."""
-    name = getattr(r, "name", None)
-    return name if isinstance(name, str) and name else None
 
 
-def property_decisions(r: Any) -> list[dict[str, Any]]:
-    """The quantifier values that decide a checked property, outermost first:
-    ``[{"values": {var: value}, "text": "(c, k) = (2, 0)", "instance": formula text,
-    "node": int, "holds": bool}]`` (empty when no quantifier decided)."""
-    out = []
-    for d in getattr(r, "decisions", None) or ():
-        out.append({"values": dict(d.values), "text": d.value_text(), "instance": d.instance.pretty(),
-                    "node": int(d.node), "holds": bool(d.holds)})
-    return out
 
 
-def _checked(properties: Any, ss: StateSpace) -> tuple[Any, ...]:
-    """Checked results from results, formulas or texts, or a mapping ``{name: any of those}``."""
-    from collections.abc import Mapping
-
-    if isinstance(properties, Mapping):
-        items = [(str(k), v) for k, v in properties.items()]
-    elif isinstance(properties, (str, bytes)):
-        items = [(None, properties)]
-    else:
-        items = [(None, p) for p in properties]
-    out = []
-    for name, p in items:
-        if not hasattr(p, "holds"):
-            from ..logic.ctl import check
-
-            p = check(ss, p, name=name)
-        elif name and not property_name(p):
-            try:
-                p.name = name
-            except AttributeError:
-                pass
-        out.append(p)
-    return tuple(out)
 
 
 def _reduced(ss: Any, name: str) -> Any:
     """Section *name* of a reduced state space (:func:`analysis.reduce.report.section`): refused
     (:class:`analysis.reduce.ReductionRefused`) unless the reduction preserves it."""
-    from ..reduce.report import section
-
-    return section(ss, name)
+    return ss.reduction.section(ss, name)
 
 
 def _text(m: MultiSet, cs: Any) -> str:
@@ -410,15 +313,14 @@ def _fairness_numpy(ss: StateSpace) -> FairnessProperties:
         if not len(s):
             out[t.name] = IMPARTIAL
             continue
-        comp, _ = strongly_connected(n, *csr(n, s, d))
-        ca = np.asarray(comp, dtype=np.int64)
+        ca = subgraph_components(n, s, d)
         cyc = ca[s] == ca[d]
         if not cyc.any():
             out[t.name] = IMPARTIAL
             continue
         enabled = np.zeros(n + 1, dtype=bool)
         enabled[src_all[tr_all == t.index]] = True
-        cyclic_comp = np.zeros(len(comp) + 1, dtype=bool)
+        cyclic_comp = np.zeros(len(ca) + 1, dtype=bool)
         cyclic_comp[ca[s[cyc]]] = True
         if not (cyclic_comp[ca[1:]] & enabled[1:]).any():
             out[t.name] = FAIR
@@ -428,30 +330,8 @@ def _fairness_numpy(ss: StateSpace) -> FairnessProperties:
         if not len(s2):
             out[t.name] = JUST
             continue
-        comp2, _ = strongly_connected(n, *csr(n, s2, d2))
-        c2 = np.asarray(comp2, dtype=np.int64)
+        c2 = subgraph_components(n, s2, d2)
         out[t.name] = NO_FAIRNESS if (c2[s2] == c2[d2]).any() else JUST
     return FairnessProperties(out, infinite)
 
 
-def standard_report(ss: StateSpace, properties: Any = ()) -> StandardReport:
-    """All five sections of the standard report for *ss*.
-
-    *properties* (optional) are shown in every rendering of the report: checked
-    results (:func:`analysis.logic.ctl.check`), formulas or formula texts (checked
-    here), or a mapping ``{name: result, formula or text}`` that names them.
-    """
-    if getattr(ss, "reduction", None) is not None:  # the reduced report: preserved sections only
-        from ..reduce.report import reduced_report
-
-        return reduced_report(ss, properties)  # type: ignore[return-value]
-    properties = _checked(properties, ss)
-    return StandardReport(
-        ss.net.name,
-        statistics(ss),
-        boundedness(ss),
-        home_properties(ss),
-        liveness(ss),
-        fairness(ss),
-        tuple(properties),
-    )

@@ -77,6 +77,7 @@ from cpn import colours, ms, var
 from robot.pmac.servo import PID, Plant
 from robot.pmac.variables import MOTOR_ITEMS
 
+from .card_data import CARD_ARMS
 from .colours import colour_sets
 from .config import Config
 from .context import RobotContext
@@ -147,8 +148,6 @@ def servo_axis(ax: tuple[float, ...], cmd: Optional[float], dt: float, closed: b
 
 def module(config: Config, ctx: RobotContext) -> cpn.Module:
     """The card-cycle subnet (timed)."""
-    from .pmac import CARD_ARMS
-
     CARD_LIMITS = CARD_ARMS[config.arm][0]
 
     cs = colour_sets(True)

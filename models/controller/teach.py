@@ -56,9 +56,9 @@ from cpn import var
 from . import settings
 from .colours import colour_sets
 from .config import Config
-from .context import RobotContext
 
 if TYPE_CHECKING:
+    from .context import RobotContext
     from robot.teach import TeachProgram
 
 __all__ = ["module", "teach_program", "TeachFiles", "FIXTURES"]
@@ -68,6 +68,7 @@ def teach_program(ctx: RobotContext, file: tuple[tuple[float, ...], ...]) -> "Te
     """The positions of a file token as a :class:`robot.teach.TeachProgram` (arm units: radians / mm).
 
     >>> from models.controller.config import VERIFY
+    >>> from models.controller.context import RobotContext
     >>> ctx = RobotContext(VERIFY)
     >>> len(teach_program(ctx, ((0.0, 10.0, 100.0, 0.0),)).positions)
     1

@@ -18,7 +18,8 @@ from pathlib import Path
 
 import pytest
 
-from analysis.cli import main as cli, report as cli_report
+from analysis import cli
+from analysis.cli import report as cli_report
 from analysis.cli import EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_PARTIAL, main
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -125,9 +126,9 @@ def test_partial_never_exits_like_full(capsys):
 
 
 def test_interrupted_exploration_exits_130(monkeypatch, capsys):
-    from analysis.explore import statespace
+    from analysis.explore import dispatch
 
-    real = statespace.state_space
+    real = dispatch.state_space
     calls = []
 
     def stop(state):
@@ -136,7 +137,7 @@ def test_interrupted_exploration_exits_130(monkeypatch, capsys):
             raise KeyboardInterrupt
         return False
 
-    monkeypatch.setattr(statespace, "state_space", lambda net, **kw: real(net, stop=stop, **kw))
+    monkeypatch.setattr(dispatch, "state_space", lambda net, **kw: real(net, stop=stop, **kw))
     rc = main(["report", MODEL, "--prop", "AG not dead"])
     cap = capsys.readouterr()
     assert rc == EXIT_INTERRUPTED and "interrupted" in cap.out and "interrupted" in cap.err
@@ -165,12 +166,12 @@ def test_internal_errors_say_so(monkeypatch, capsys):
 
 @pytest.fixture
 def no_exploration(monkeypatch):
-    from analysis.explore import statespace
+    from analysis.explore import dispatch
 
     def refuse(*a, **k):
         raise AssertionError("the state space was explored before the output path was checked")
 
-    monkeypatch.setattr(statespace, "state_space", refuse)
+    monkeypatch.setattr(dispatch, "state_space", refuse)
 
 
 @pytest.mark.parametrize("where", ["missing", "folder", "full"])

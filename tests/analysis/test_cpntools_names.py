@@ -1,4 +1,4 @@
-"""CPN Tools' query-function names (analysis.logic.cpntools) give the library's answers, and docs/queries.md lists them."""
+"""CPN Tools' query-function names (analysis.cpntools) give the library's answers, and docs/queries.md lists them."""
 
 from __future__ import annotations
 

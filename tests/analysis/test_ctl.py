@@ -40,7 +40,7 @@ from analysis.logic.ctl import (
     tokens,
 )
 from analysis.logic.syntax import Named
-from analysis.explore.statespace import state_space
+from analysis.explore import state_space
 
 
 # --------------------------------------------------------------------------- nets

@@ -7,7 +7,7 @@ import pytest
 import cpn
 from analysis.logic.ctl import CTLError, CTLNameError, CTLSyntaxError, ModelChecker, check, exists, forall, parse
 from analysis.logic.syntax import WILD, Quantified, Ref, substitute
-from analysis.explore.statespace import state_space
+from analysis.explore import state_space
 
 
 def chain_ss(n=3):

@@ -12,8 +12,8 @@ import pytest
 ray = pytest.importorskip("ray", reason="Ray is not installed (pip install 'ray>=2.9', the 'distributed' extra)")
 
 from analysis import state_space
-from analysis.explore.partitioned.ray_backend import RayBackend, distributed_state_space
-from analysis.explore.partitioned.core import (
+from analysis.explore.partitioned import RayBackend, distributed_state_space
+from analysis.explore.partitioned import (
     ModelSpec,
     ModelSpecError,
     PartitionError,

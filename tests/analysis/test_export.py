@@ -21,7 +21,7 @@ from analysis.report.draw import (
 )
 from analysis.report.export import scc_to_dot, scc_to_networkx, to_dot, to_networkx
 from analysis.explore.scc import scc_graph
-from analysis.explore.statespace import state_space
+from analysis.explore import state_space
 
 needs_dot = pytest.mark.skipif(not draw.dot_available(),
                                reason="neither Graphviz 'dot' nor graphviz-pure (pip install graphviz-pure) is installed")
@@ -202,7 +202,7 @@ def test_module_dot_draws_one_page_with_substitution_boxes_and_ports():
 
 def test_the_controller_is_drawn_page_by_page_with_links():
     from analysis.report.html import render_html
-    from analysis.report.sections import standard_report
+    from analysis.report import standard_report
     from models.controller import MODULES, net as controller
 
     n = controller()
@@ -226,7 +226,7 @@ def test_the_controller_is_drawn_page_by_page_with_links():
 
 def test_small_hierarchical_net_keeps_the_flat_drawing(monkeypatch):
     from analysis.report.html import render_html
-    from analysis.report.sections import standard_report
+    from analysis.report import standard_report
 
     calls = []
     monkeypatch.setattr(draw, "net_svg", lambda net, state=None: calls.append(net) or "<svg></svg>")

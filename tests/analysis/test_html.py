@@ -14,8 +14,8 @@ from analysis.report import draw
 from analysis.logic.ctl import check
 from analysis.report.html import bounds_chart_svg, render_html, write_html
 from analysis.report.render_json import report_dict
-from analysis.report.sections import standard_report
-from analysis.explore.statespace import state_space
+from analysis.report import standard_report
+from analysis.explore import state_space
 
 SECTIONS = ("Statistics", "Boundedness Properties", "Home Properties", "Liveness Properties",
             "Fairness Properties")
@@ -144,13 +144,15 @@ def test_dict_report_and_checked_results(tmp_path):
         assert f"<h2>{s}</h2>" in page
     assert "EF marked(&quot;Eat&quot;)" in page
     out = tmp_path / "r.html"
-    write_html(str(out), None, ss, drawings=False)
+    write_html(str(out), standard_report(ss), ss, drawings=False)
+    with pytest.raises(TypeError, match="needs a report"):
+        render_html(None, ss)
     assert "<h2>Liveness Properties</h2>" in out.read_text()
 
 
 def test_partial_space_is_marked():
     ss = state_space(ring_ss().net, max_nodes=2)
-    page = render_html(None, ss, drawings=False)
+    page = render_html(standard_report(ss), ss, drawings=False)
     assert "Partial" in page and "explored part" in page
 
 

@@ -1,4 +1,4 @@
-"""Partitioned exploration (analysis.explore.partitioned.core) against the single-process explorer."""
+"""Partitioned exploration (analysis.explore.partitioned) against the single-process explorer."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ import pytest
 
 import cpn
 from analysis import state_space
-from analysis.explore.partitioned.core import (
+from analysis.explore.partitioned import (
     InlineBackend,
     ModelSpec,
     ModelSpecError,
@@ -238,7 +238,7 @@ def test_a_net_is_not_a_modelspec():
 _DIGESTS = textwrap.dedent("""
     import json
     from analysis import state_space
-    from analysis.explore.partitioned.core import ModelSpec, state_digest, partition_of
+    from analysis.explore.partitioned import ModelSpec, state_digest, partition_of
     out = {}
     for t, p in %r:
         ss = state_space(ModelSpec(t, p).build(), progress=False)
@@ -299,7 +299,7 @@ def test_inline_backend_object_is_reusable():
 def test_worker_keys_route_and_encode_like_states():
     # the worker routes and encodes store keys; both must agree with the
     # state-level functions every other partition (and partition_of) uses
-    from analysis.explore.partitioned.core import ModelSpec, PartitionWorker, partition_of
+    from analysis.explore.partitioned import ModelSpec, PartitionWorker, partition_of
     from analysis.explore.store import StateStore
 
     for target, params, rounds in (("models.classic.philosophers:coloured", {"n": 4}, 12),

@@ -2,7 +2,7 @@
 
 The single-process space holds ``ph(2)`` (an index value); the states gathered
 from ``partitioned_state_space`` once held plain ``2``: equal, but printed and
-read differently.  Fixed on main (analysis.explore.partitioned.core's value retyping); this
+read differently.  Fixed on main (analysis.explore.partitioned's value retyping); this
 pins it down for the hostile-input suite.
 """
 

@@ -335,6 +335,10 @@ class CompiledStore:
     def state_of(self, n: int) -> State:
         return State(self.unfolding.markings(self.counts_of(n - 1, n)[0]), 0)
 
+    def key_of(self, n: int) -> bytes:
+        """Node *n*'s row of packed counts (hashable; equal rows, equal markings)."""
+        return self.rows[n - 1].tobytes()
+
     def states(self) -> Iterator[State]:
         step = 4096
         markings = self.unfolding.markings

@@ -1,6 +1,23 @@
-"""Exploration split over partitions: worker processes or a Ray cluster."""
+"""Exploration split over partitions: in this process, in worker processes or on a Ray cluster.
 
-from .core import ModelSpec, PartitionedResult, partitioned_state_space
-from .ray_backend import distributed_state_space
+* :mod:`.spec` -- :class:`ModelSpec`, the importable name and literal
+  parameters every worker rebuilds the net from;
+* :mod:`.worker` -- :class:`PartitionWorker`, one partition, and
+  :func:`partition_of`, which assigns states to partitions;
+* :mod:`.backends` -- where workers run (inline, spawned processes);
+  :mod:`.ray_backend` -- on Ray actors;
+* :mod:`.run` -- the coordinator, :func:`partitioned_state_space`, and the
+  registry of backend names.
+"""
 
-__all__ = ["partitioned_state_space", "distributed_state_space", "ModelSpec", "PartitionedResult"]
+from .backends import Backend, InlineBackend, PartitionHost, ProcessBackend
+from .run import BACKENDS, KEEP_OPTIONS, PartitionedResult, distributed_state_space, partitioned_state_space
+from .ray_backend import RayBackend, require_ray
+from .spec import ModelSpec, ModelSpecError, PartitionError, as_spec
+from .worker import PartitionWorker, canonical_bytes, partition_of, state_digest
+
+__all__ = [
+    "partitioned_state_space", "distributed_state_space", "PartitionedResult", "ModelSpec", "ModelSpecError",
+    "PartitionError", "as_spec", "PartitionWorker", "partition_of", "state_digest", "canonical_bytes",
+    "Backend", "InlineBackend", "ProcessBackend", "RayBackend", "require_ray", "PartitionHost", "BACKENDS", "KEEP_OPTIONS",
+]

@@ -1,8 +1,8 @@
 """The Ray backend for partitioned state-space exploration.
 
-One Ray actor per partition holds a :class:`analysis.explore.partitioned.core.PartitionWorker`,
-which rebuilds the net from the :class:`~analysis.explore.partitioned.core.ModelSpec` on its
-node.  The algorithm is the one of :func:`analysis.explore.partitioned.core.partitioned_state_space`
+One Ray actor per partition holds a :class:`analysis.explore.partitioned.PartitionWorker`,
+which rebuilds the net from the :class:`~analysis.explore.partitioned.ModelSpec` on its
+node.  The algorithm is the one of :func:`analysis.explore.partitioned.partitioned_state_space`
 (level-synchronous BFS, hash partitions by a stable state digest); only the
 transport differs: each round's out-boxes are Ray objects handed from the
 expanding actor to the owning actor through the object store, never through
@@ -22,17 +22,10 @@ import os
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from .core import (
-    Backend,
-    ModelSpec,
-    PartitionedResult,
-    PartitionError,
-    PartitionHost,
-    as_spec,
-    partitioned_state_space,
-)
+from .backends import Backend, PartitionHost
+from .spec import ModelSpec, PartitionError
 
-__all__ = ["RayBackend", "distributed_state_space", "require_ray"]
+__all__ = ["RayBackend", "require_ray"]
 
 _HOST_CLASS: Any = None
 
@@ -153,35 +146,3 @@ class RayBackend(Backend):
 
             ray.shutdown()
             self._started_ray = False
-
-
-def distributed_state_space(
-    model: ModelSpec | str,
-    params: Mapping[str, Any] | None = None,
-    *,
-    partitions: int | None = None,
-    address: str | None = None,
-    backend: RayBackend | None = None,
-    init_kwargs: Mapping[str, Any] | None = None,
-    actor_options: Mapping[str, Any] | None = None,
-    **options: Any,
-) -> PartitionedResult:
-    """Explore on Ray: :func:`~analysis.explore.partitioned.core.partitioned_state_space` with a :class:`RayBackend`.
-
-    *partitions* defaults to the number of CPUs of the Ray cluster.  Pass
-    *backend* (a :class:`RayBackend`) to reuse actors between calls; it is
-    then left open for you to :meth:`~RayBackend.close`.  Other keyword
-    arguments (``max_nodes``, ``max_seconds``, ``keep`` ...) go to
-    :func:`~analysis.explore.partitioned.core.partitioned_state_space`.
-    """
-    spec = as_spec(model, params)
-    own = backend is None
-    be = backend if backend is not None else RayBackend(address, init_kwargs=init_kwargs,
-                                                        actor_options=actor_options)
-    try:
-        if partitions is None:
-            partitions = be.cluster_cpus()
-        return partitioned_state_space(spec, partitions=partitions, backend=be, **options)
-    finally:
-        if own:
-            be.close()

@@ -1,4 +1,4 @@
-"""Small models whose tokens lose their types when pickled (index values in an alias or a list, records): the processes backend must give them back (analysis.explore.partitioned.core.value_retyper)."""
+"""Small models whose tokens lose their types when pickled (index values in an alias or a list, records): the processes backend must give them back (analysis.explore.partitioned.value_retyper)."""
 import cpn
 from cpn import colours, var, ms, empty
 

@@ -14,7 +14,7 @@ instances are named as ``cpn.Net.place`` accepts (``"Top'Place 1"``, or a
 unique bare ``"Place"``).
 
 >>> import cpn
->>> from analysis.explore.statespace import state_space
+>>> from analysis.explore import state_space
 >>> top = cpn.Module("Top")
 >>> a = top.place("A", cpn.UNIT, init=[(), ()]); b = top.place("B", cpn.UNIT)
 >>> t = top.transition("T"); _ = top.arc(a, t, None); _ = top.arc(t, b, None)
@@ -39,10 +39,10 @@ from typing import Any
 
 from cpn import BindingElement, MultiSet
 
-from . import queries
-from ..report.sections import IMPARTIAL, FAIR, JUST, fairness, liveness
-from ..explore.scc import scc_graph
-from ..explore.statespace import StateSpace
+from .logic import queries
+from .report.sections import IMPARTIAL, FAIR, JUST, fairness, liveness
+from .explore.scc import scc_graph
+from .explore.statespace import StateSpace
 
 __all__ = [
     "InitNode", "NoOfNodes", "NoOfArcs",
@@ -172,8 +172,8 @@ def AllReachable(ss: StateSpace) -> bool:
 
 
 def _bfs_arcs(ss: StateSpace, n1: int, n2: int) -> list[int] | None:
-    ss._check_node(n1)
-    ss._check_node(n2)
+    ss.check_node(n1)
+    ss.check_node(n2)
     if n1 == n2:
         return []
     parent: dict[int, int] = {n1: 0}
@@ -217,7 +217,7 @@ def ListDeadMarkings(ss: StateSpace) -> list[int]:
 
 def DeadMarking(ss: StateSpace, n: int) -> bool:
     """Whether node *n* is a dead marking."""
-    ss._check_node(n)
+    ss.check_node(n)
     return ss.is_expanded(n) and ss.out_degree(n) == 0 and n not in ss.cut_nodes
 
 

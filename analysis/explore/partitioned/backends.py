@@ -1,0 +1,200 @@
+"""Where partition workers run: in this process or in spawned processes.
+
+A :class:`Backend` starts one :class:`PartitionWorker` per partition and calls their methods
+in lock step; :class:`InlineBackend` keeps them here, :class:`ProcessBackend` in spawned
+processes (the Ray backend is :mod:`.ray_backend`; the registry of names is in :mod:`.run`)."""
+
+from __future__ import annotations
+
+import os
+import traceback
+from collections.abc import Sequence
+from typing import Any
+
+
+from .spec import ModelSpec, PartitionError
+from .worker import PartitionWorker
+
+__all__ = ['Backend', 'InlineBackend', 'ProcessBackend', 'PartitionHost']
+
+
+class Backend:
+    """Runs one :class:`PartitionWorker` per partition and calls them in rounds.
+
+    Subclasses implement :meth:`start`, :meth:`call` and :meth:`close`;
+    :meth:`exchange` relays the out-boxes through the coordinator unless a
+    backend can move them between workers directly (Ray does).
+    """
+
+    name = "backend"
+    partitions = 0
+
+    def start(self, spec: ModelSpec, partitions: int, keep: str, condense: bool) -> None:
+        raise NotImplementedError
+
+    def call(self, method: str, args: Sequence[tuple] | None = None) -> list:
+        """Call *method* on every partition at once (``args[i]`` for partition *i*); the results in order."""
+        raise NotImplementedError
+
+    def exchange(self) -> list[int]:
+        """Route every out-box to its owner; the owners' counts of new states."""
+        P = self.partitions
+        boxes = self.call("take_outboxes")
+        return self.call("receive", [tuple(boxes[i][j] for i in range(P)) for j in range(P)])
+
+    def close(self) -> None:
+        pass
+
+    def __enter__(self) -> Backend:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+class InlineBackend(Backend):
+    """All partitions in this process, called one after the other (tests, debugging)."""
+
+    name = "inline"
+
+    def start(self, spec: ModelSpec, partitions: int, keep: str, condense: bool) -> None:
+        self.partitions = partitions
+        self.workers = [PartitionWorker(spec, i, partitions, keep, condense) for i in range(partitions)]
+
+    def call(self, method: str, args: Sequence[tuple] | None = None) -> list:
+        return [getattr(w, method)(*(args[i] if args else ())) for i, w in enumerate(self.workers)]
+
+    def exchange(self) -> list[int]:
+        P = self.partitions
+        boxes = self.call("take_outboxes", [(False,)] * P)  # same process: no need to encode
+        return self.call("receive", [tuple(boxes[i][j] for i in range(P)) for j in range(P)])
+
+
+class PartitionHost:
+    """A long-lived holder of one :class:`PartitionWorker` (a process or an actor).
+
+    Backends keep hosts between explorations and :meth:`setup` a new worker
+    for each, so worker start-up (imports, connecting) is paid once.
+    """
+
+    def __init__(self) -> None:
+        self.worker: PartitionWorker | None = None
+
+    def setup(self, spec: ModelSpec, index: int, partitions: int, keep: str, condense: bool) -> int:
+        self.worker = None
+        self.worker = PartitionWorker(spec, index, partitions, keep, condense)
+        return os.getpid()
+
+    def clear(self) -> int:
+        """Drop the worker (an idle host of a pool)."""
+        self.worker = None
+        return os.getpid()
+
+    def run(self, method: str, *args: Any) -> Any:
+        if self.worker is None:
+            raise PartitionError("no partition worker here: call setup() first")
+        return getattr(self.worker, method)(*args)
+
+
+def _process_main(conn: Any) -> None:
+    """The loop of one partition process: receive ``(kind, method, args)``, send ``(ok, result)``."""
+    host = PartitionHost()
+    while True:
+        try:
+            msg = conn.recv()
+        except (EOFError, OSError, KeyboardInterrupt):
+            return
+        if msg is None:
+            return
+        kind, method, args = msg
+        try:
+            if kind == "setup":
+                result = host.setup(*args)
+            elif kind == "clear":
+                result = host.clear()
+            else:
+                result = host.run(method, *args)
+            conn.send((True, result))
+        except KeyboardInterrupt:
+            return
+        except BaseException as e:  # noqa: BLE001 -- reported to the coordinator as a PartitionError
+            conn.send((False, _error_text(e)))
+
+
+def _error_text(e: BaseException) -> str:
+    return "".join(traceback.format_exception(type(e), e, e.__traceback__)).rstrip()
+
+
+class ProcessBackend(Backend):
+    """One spawned process per partition (multiprocessing, ``spawn`` start method).
+
+    Each process rebuilds the net from the :class:`ModelSpec`; batches of
+    states are pickled through pipes via the coordinator.  A ProcessBackend
+    passed to :func:`partitioned_state_space` keeps its processes for the next
+    exploration (use it as a context manager, or call :meth:`close`).
+    Scripts that use it need the usual ``if __name__ == "__main__":`` guard.
+    """
+
+    name = "processes"
+
+    def __init__(self, start_timeout: float = 300.0) -> None:
+        self.start_timeout = start_timeout
+        self.procs: list[Any] = []
+        self.conns: list[Any] = []
+
+    def start(self, spec: ModelSpec, partitions: int, keep: str, condense: bool) -> None:
+        import multiprocessing as mp
+
+        if not all(p.is_alive() for p in self.procs):
+            self.close()
+        ctx = mp.get_context("spawn")
+        while len(self.procs) < partitions:  # the pool grows as needed; extra processes idle
+            parent, child = ctx.Pipe()
+            p = ctx.Process(target=_process_main, args=(child,), name=f"cpn-partition-{len(self.procs)}",
+                            daemon=True)
+            p.start()
+            child.close()
+            self.procs.append(p)
+            self.conns.append(parent)
+        self.partitions = partitions
+        for i, c in enumerate(self.conns):
+            c.send(("setup", None, (spec, i, partitions, keep, condense)) if i < partitions
+                   else ("clear", None, ()))
+        for i, c in enumerate(self.conns):
+            if not c.poll(self.start_timeout):
+                self.close()
+                raise PartitionError(f"partition {i}: worker process did not start within {self.start_timeout} s")
+            self._result(i, c)
+
+    def _result(self, i: int, conn: Any) -> Any:
+        try:
+            ok, value = conn.recv()
+        except (EOFError, OSError):
+            p = self.procs[i]
+            p.join(1)
+            raise PartitionError(f"partition {i}: worker process died (exit code {p.exitcode})") from None
+        if not ok:
+            raise PartitionError(f"partition {i} failed:\n{value}")
+        return value
+
+    def call(self, method: str, args: Sequence[tuple] | None = None) -> list:
+        conns = self.conns[:self.partitions]
+        for i, c in enumerate(conns):
+            c.send(("run", method, args[i] if args else ()))
+        return [self._result(i, c) for i, c in enumerate(conns)]
+
+    def close(self) -> None:
+        for c in self.conns:
+            try:
+                c.send(None)
+            except OSError:
+                pass
+        for p in self.procs:
+            p.join(5)
+            if p.is_alive():
+                p.terminate()
+                p.join(5)
+        for c in self.conns:
+            c.close()
+        self.procs, self.conns = [], []
+
