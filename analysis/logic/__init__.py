@@ -1,7 +1,9 @@
 """Questions asked of a state space: CTL and the query functions.
 
-* :mod:`.formulas` -- CTL formulas as immutable values and their builders;
-* :mod:`.parser` -- the text form of formulas (``AG(...)``, ``EF ...``);
+* :mod:`.formulas` -- CTL formulas as immutable values, their builders and
+  :func:`parse`;
+* :mod:`.parser` -- the tokenizer and recursive-descent parser of their text;
+* :mod:`.errors` -- CTL's errors;
 * :mod:`.ctl` -- the model checker, with witnesses and counterexamples;
 * :mod:`.queries` -- the standard query functions (dead markings, bounds,
   paths, searches); CPN Tools' names for them (``ListDeadMarkings``, ...)

@@ -1,6 +1,6 @@
 """CTL model checking over a state space, with ASK-CTL's semantics.
 
-Formulas (see :mod:`analysis.logic.syntax` and ``docs/ctl.md``) are evaluated
+Formulas (see :mod:`analysis.logic.formulas` and ``docs/ctl.md``) are evaluated
 over the nodes and arcs of a :class:`~analysis.explore.statespace.StateSpace`.  Every
 operator is one linear pass over the compact arc arrays (backward breadth-first
 search for ``EU``/``EF``, counting for ``AU``/``AF``, pruning for ``EG``): no
@@ -37,7 +37,7 @@ True
 >>> check(ss, 'EF marked("C")')
 Traceback (most recent call last):
 ...
-analysis.logic.syntax.CTLNameError: CTL formula EF marked("C"): net M has no place 'C' (place instances: M'A 1, M'B 1)
+analysis.logic.errors.CTLNameError: CTL formula EF marked("C"): net M has no place 'C' (place instances: M'A 1, M'B 1)
 """
 
 from __future__ import annotations
@@ -54,7 +54,7 @@ import numpy as np
 
 from cpn import BindingElement, State
 
-from .syntax import (
+from .formulas import (
     AF,
     AG,
     AND,

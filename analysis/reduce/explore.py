@@ -128,9 +128,9 @@ def _visible(net: Any, spec: Stubborn) -> frozenset[int] | None:
     """The places the properties read (all of them if one is a Python predicate); ``None`` for deadlocks only."""
     if not spec.properties and not spec.visible:
         return None
-    from ..logic.syntax import as_formula, parse
+    from ..logic.formulas import as_formula, parse
     from .formulas import _Context, _places
-    from ..logic.syntax import Initial, Named, Predicate
+    from ..logic.formulas import Initial, Named, Predicate
 
     out: set[int] = {net.place_index(v) for v in spec.visible}
     ctx = _Context(Reduction(("stubborn",), (), ""), {}, net)
@@ -147,7 +147,7 @@ def _visible(net: Any, spec: Stubborn) -> frozenset[int] | None:
 def _deadlock_only(net: Any, properties: Sequence[Any]) -> bool:
     """Whether every formula of *properties* is one that plain stubborn sets keep
     (``EF phi`` with phi implying dead, ``AG psi`` with not psi implying dead, ...)."""
-    from ..logic.syntax import Named, Predicate, as_formula, parse
+    from ..logic.formulas import Named, Predicate, as_formula, parse
     from .formulas import _Context, refusal
 
     plain = Reduction(("stubborn",), ("dead markings",), "")

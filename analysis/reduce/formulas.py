@@ -29,7 +29,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from ..logic.syntax import (
+from ..logic.formulas import (
     AF,
     AG,
     AU,

@@ -1,4 +1,4 @@
-"""CTL model checking (analysis.logic.ctl) and its text grammar (analysis.logic.syntax)."""
+"""CTL model checking (analysis.logic.ctl) and its text grammar (analysis.logic.formulas)."""
 
 from __future__ import annotations
 
@@ -39,7 +39,7 @@ from analysis.logic.ctl import (
     satisfying,
     tokens,
 )
-from analysis.logic.syntax import Named
+from analysis.logic.formulas import Named
 from analysis.explore import state_space
 
 

@@ -6,7 +6,8 @@ from __future__ import annotations
 import pytest
 
 from analysis import ctl, state_space
-from analysis.logic.syntax import MAX_DEPTH, CTLSyntaxError, parse
+from analysis.logic.formulas import CTLSyntaxError, parse
+from analysis.logic.parser import MAX_DEPTH
 from models.classic import philosophers
 
 

@@ -6,7 +6,7 @@ import pytest
 
 import cpn
 from analysis.logic.ctl import CTLError, CTLNameError, CTLSyntaxError, ModelChecker, check, exists, forall, parse
-from analysis.logic.syntax import WILD, Quantified, Ref, substitute
+from analysis.logic.formulas import WILD, Quantified, Ref, substitute
 from analysis.explore import state_space
 
 

@@ -1,7 +1,7 @@
 """Fuzzing the CTL parser and checker: token soup from the grammar and raw text.
 
 Whatever the text, :func:`analysis.logic.ctl.check` ends quickly with a result or a
-:class:`analysis.logic.syntax.CTLError` (a :class:`cpn.CPNError`).
+:class:`analysis.logic.errors.CTLError` (a :class:`cpn.CPNError`).
 """
 
 from __future__ import annotations
