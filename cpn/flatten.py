@@ -80,6 +80,7 @@ def same_colour_set(a: ColourSet, b: ColourSet) -> bool:
 
 def flatten(top: Module) -> FlatNet:
     """Flatten the hierarchy under *top* into instances."""
+    # Long by design: one walk over the module tree; its steps share the instance maps being built.
     if not isinstance(top, Module):
         raise ModelError(f"expected a Module as the top of the net, got {top!r}")
     places: list[FlatPlace] = []

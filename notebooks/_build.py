@@ -69,7 +69,7 @@ import cpn
 from cpn import colours, ms, var
 from cpn.simulator import Simulator
 from analysis import state_space, standard_report, render_text, dead_markings, shortest_path
-from analysis.logic.ctl import check
+from analysis import check
 from analysis.report.draw import show_net, show_state_space
 """),
         md("""
@@ -485,7 +485,7 @@ import models.controller as controller
 from models.controller.config import VERIFY
 from models.controller.properties import properties
 from analysis import state_space, standard_report, render_text
-from analysis.logic.ctl import check
+from analysis import check
 from analysis.report.draw import show_module
 
 print("modules:", list(controller.MODULES))
@@ -692,7 +692,7 @@ from models.controller.colours import colour_sets
 from models.controller.config import VERIFY
 from models.controller.properties import properties
 from analysis import state_space, standard_report
-from analysis.logic.ctl import check
+from analysis import check
 from analysis.report.draw import show_net
 
 props = properties(VERIFY)        # what controller.net() declares

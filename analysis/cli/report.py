@@ -124,6 +124,7 @@ def _lazy(module: str, what: str) -> Any:
 
 
 def run(args: argparse.Namespace) -> int:
+    # Long by design: the subcommand's steps in order (load, explore, report, write, exit code), each a few lines.
     from ..files import check_output_path
     from ..loading import load_model, model_files, params_for
     from ..report.standard import standard_report

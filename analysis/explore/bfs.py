@@ -147,6 +147,7 @@ class BreadthFirst:
         Ctrl-C is rolled back (its arcs and the nodes only it found are
         dropped), so ``max_nodes`` / ``max_arcs`` are never exceeded.
         """
+        # Long by design: the explorer's hot loop: inlined so that a state costs no extra calls.
         t0 = _time.perf_counter()
         store = self.store
         if len(store) == 0:

@@ -112,6 +112,7 @@ def state_space(
     -------
     StateSpace
     """
+    # Long by design: half of it is the docstring of the public entry point.
     check_limits(max_nodes, max_arcs, max_seconds, branching)
     if backend not in BACKENDS:
         raise cpn.errors.CPNError(f"backend must be one of {', '.join(map(repr, BACKENDS))}, got {backend!r}")

@@ -107,6 +107,7 @@ class ReducedReport:
 
     # -- renderings ------------------------------------------------------------------
     def text(self, *, source: str | None = None, generated: str | None = None) -> str:
+        # Long by design: the reduced report's text, section by section in CPN Tools' order.
         from ..report.render_text import _multiset_lines, _named, _node_list, _property_lines, _secs, _title
 
         st = self.statistics

@@ -239,6 +239,7 @@ def sweep_line(system: Any, net: Any, *, measure: Callable[[State], Any] | None 
     *measure* is the progress measure (default: the model time of a timed
     net); see the module docstring.
     """
+    # Long by design: the sweep-line's one loop: layers by progress value, garbage collection of passed layers, dead markings and bounds kept as it goes.
     user_measure = measure
     if measure is None:
         if not getattr(net, "is_timed", False):

@@ -395,6 +395,7 @@ def render_html(report: Any, ss: Any, properties: Any = None, title: str | None 
     max_scc_drawn : int
         Draw the SCC graph only when it has at most this many nodes.
     """
+    # Long by design: the page's sections in reading order; the docstring is a third of it.
     if not (isinstance(report, Mapping) or hasattr(report, "statistics")):
         raise TypeError(f"render_html needs a report (standard_report(ss)) as its first argument, got {report!r}")
     data = _report_data(report)

@@ -110,6 +110,7 @@ def _ml(env: MLEnv, el: Any, where: str) -> Any:
 
 
 def _colour_set(env: MLEnv, d: Declaration, where: str) -> ColourSet:
+    # Long by design: one branch per CPN ML colour-set constructor, in the order of the language reference.
     el = d.element
     name = el.findtext("id") or ""
     timed = el.find("timed") is not None

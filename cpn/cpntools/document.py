@@ -158,6 +158,7 @@ def _parse_xml(data: bytes | str) -> ET.Element:
 
 def parse_document(data: bytes | str) -> CpnDocument:
     """The net of a ``.cpn`` file's contents."""
+    # Long by design: one pass over the .cpn XML tree, element kinds in document order.
     root = _parse_xml(data)
     if root.tag != "workspaceElements":
         raise CPNToolsError(f"the root element is <{root.tag}>, expected <workspaceElements> (a CPN Tools .cpn file)")

@@ -84,6 +84,7 @@ def _string(src: str, i: int) -> tuple[str, int]:
 
 def tokenize(src: str) -> list[Token]:
     """The tokens of *src*, comments dropped, ending with an ``eof`` token."""
+    # Long by design: one scanner loop, one branch per CPN ML token class.
     toks: list[Token] = []
     i, n = 0, len(src)
     while i < n:

@@ -811,6 +811,7 @@ class Translator:
 
     # -- calls ---------------------------------------------------------------------------
     def _x_Call(self, e: ast.Call, f: _Fn, scope: dict, expect: Any) -> tuple[str, Any]:
+        # Long by design: one case per built-in CPN ML function family the translator supports.
         if any(isinstance(a, ast.Starred) for a in e.args) or any(k.arg is None for k in e.keywords):
             raise Untranslatable(f"the call {ast.unparse(e)} with *args/**kwargs is not translated")
         # method calls on colour sets: PH.succ(p), PH.all(), U.tag(v)

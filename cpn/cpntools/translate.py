@@ -405,6 +405,7 @@ class _Unit:
     def pattern(self, p: Any, subj: str, scope: dict, cs_hint: ColourSet | None = None) -> tuple[list, list]:
         """(conditions, bindings) for matching *p* against the Python expression *subj*;
         new variables are added to *scope*."""
+        # Long by design: one case per CPN ML pattern form.
         if isinstance(p, S.PWild):
             return [], []
         if isinstance(p, S.PConst):

@@ -369,6 +369,7 @@ class _Writer:
         return name
 
     def _colour_element(self, cs: ColourSet, name: str) -> tuple[ET.Element | None, str]:
+        # Long by design: one case per colour-set kind written to .cpn XML.
         k = cs.kind
         el = ET.Element("color", id=self.ids())
         ET.SubElement(el, "id").text = name

@@ -196,6 +196,7 @@ def parse_document(text: str | bytes, net_id: str | None = None) -> Document:
 
     *net_id* chooses a net when the file holds several (default: the only one).
     """
+    # Long by design: one pass over the PNML tree, element kinds in document order.
     root = _parse_xml(text)
     if local(root.tag) != "pnml":
         raise PNMLError(f"the root element is {describe(root)}, expected <pnml>")

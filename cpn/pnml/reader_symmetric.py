@@ -326,6 +326,7 @@ class SymmetricReader:
     def value(self, el: ET.Element, cs: ColourSet | None, where: str) -> Term:
         """A term denoting one value of sort *cs* (or of its own sort when *cs* is None);
         a tuple may have ``all`` components (then it denotes their product)."""
+        # Long by design: one case per term of the MCC symmetric-net term grammar.
         tag = local(el.tag)
         if tag == "variable":
             ref = el.get("refvariable")

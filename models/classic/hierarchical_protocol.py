@@ -82,6 +82,7 @@ def imin(i: int, j: int) -> int:
 
 def net() -> cpn.Net:
     """The hierarchical protocol of CPN Tools, as shipped."""
+    # Long by design: a net's description: one place, transition or arc per line.
     INT = colours.INT
     DATA = colours.string("DATA")
     INTxDATA = colours.product("INTxDATA", INT, DATA)

@@ -71,6 +71,7 @@ ALL_PACKETS = _DATA
 
 def net() -> cpn.Net:
     """The protocol of CPN book section 5.3, as shipped."""
+    # Long by design: a net's description: one place, transition or arc per line.
     E = colours.enum("E", "e")  # declared in the CPN model, not used
     INT = colours.INT
     BOOL = colours.BOOL

@@ -105,6 +105,7 @@ def net(
     success_levels: int = 10,
 ) -> cpn.Net:
     """The performance protocol with the book's globref values as defaults."""
+    # Long by design: a net's description: one place, transition or arc per line.
     threshold = success_rate * success_levels / 100
     if threshold != int(threshold) or not 0 <= threshold <= success_levels:
         raise cpn.ModelError(

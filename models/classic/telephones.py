@@ -77,6 +77,7 @@ FUSION = "FG:Engaged"
 
 def net(users: int = 10) -> cpn.Net:
     """The telephone system of CPN Tools with ``users`` telephones (CPN Tools: 10)."""
+    # Long by design: a net's description: one place, transition or arc per line.
     if not isinstance(users, int) or users < 1:
         raise ValueError(f"net(users=...): at least one telephone, got {users!r}")
     U = colours.index("U", 1, users, label="u")

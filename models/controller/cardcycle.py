@@ -148,6 +148,7 @@ def servo_axis(ax: tuple[float, ...], cmd: Optional[float], dt: float, closed: b
 
 def module(config: Config, ctx: RobotContext) -> cpn.Module:
     """The card-cycle subnet (timed)."""
+    # Long by design: a net's description: one place, transition or arc per line.
     CARD_LIMITS = CARD_ARMS[config.arm][0]
 
     cs = colour_sets(True)

@@ -87,6 +87,7 @@ def seq(c: int, k: int) -> tuple[int, int]:
 
 def module(config: Config, ctx: RobotContext) -> cpn.Module:
     """The communication module (PComm32 link)."""
+    # Long by design: a net's description: one place, transition or arc per line.
     cs = colour_sets(config.timed)
     timed = config.timed
     if timed:

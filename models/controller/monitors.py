@@ -84,6 +84,7 @@ def monitors(net: cpn.Net) -> list:
     ['Cartesian cycle (us)', 'joint cycle (us)', 'round trip (us)', 'underrun', 'buffer level',
      'segments executed', 'requests sent', 'messages lost']
     """
+    # Long by design: the controller's monitors, one per measured quantity.
     from cpn.monitors import CountTransitionOccurrences, DataCollection, MarkingSize
 
     names = {t.name for t in net.transitions}

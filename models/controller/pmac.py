@@ -214,6 +214,7 @@ def online(line: str, vars: tuple[int, int, float]) -> tuple[int, int, float]:
 
 def module(config: Config, ctx: RobotContext) -> cpn.Module:
     """The PMAC module (``buffer_overflow``: no flow control; ``no_interlock``: E-stop only flags)."""
+    # Long by design: a net's description: one place, transition or arc per line.
     from .system import system_lines
 
     cs = colour_sets(config.timed)

@@ -135,6 +135,7 @@ def after_confirm(config: Config, kd: str, st: str, phase: str, homed: bool, lat
 
 def module(config: Config, ctx: RobotContext) -> cpn.Module:
     """The system-management module."""
+    # Long by design: a net's description: one place, transition or arc per line.
     cs = colour_sets(config.timed)
     m = cpn.Module("System")
     command = m.place("Command", cs.CMD, port="in")

@@ -138,6 +138,7 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
 
     Returns a status code; ``info[0]`` carries the slot of an overflow.
     """
+    # Long by design: the compiled hot loop (numba): enabling, firing, hashing and the visited table in one function so that nothing escapes to the heap.
     k = counts[0]
     n_states = counts[1]
     n_arcs = counts[2]

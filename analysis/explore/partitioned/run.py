@@ -301,6 +301,7 @@ def partitioned_state_space(
     -------
     PartitionedResult
     """
+    # Long by design: half of it is the docstring; the rest is the coordinator's level loop with its stop options.
     spec = as_spec(model, params)
     if not isinstance(partitions, int) or isinstance(partitions, bool) or partitions < 1:
         raise CPNError(f"partitions must be a positive int, got {partitions!r}")
