@@ -5,7 +5,8 @@ must keep working where it cannot be installed, and ``import robot`` must not
 pay for it (importing numba takes a third of a second and pulls in scipy).
 So nothing here imports numba until a kernel is first needed:
 
-* :func:`kernels` imports :mod:`robot._kernels` on first use; with numba its
+* :func:`kernels` imports :mod:`robot._kernels` (and :func:`ik_kernels`
+  :mod:`robot._ik_kernels`) on first use; with numba their
   functions are compiled then (``cache=True``: later processes load the
   machine code from ``__pycache__``), and ``fkine``/``jacob0`` of stacks, the
   closed-form IK and ``ikine_LM`` run in them;
@@ -16,50 +17,28 @@ So nothing here imports numba until a kernel is first needed:
   plain Python (the same algorithm and results, about a hundred times
   slower).  Nothing fails to import.
 
+The decorator and the numba import itself live one floor down, in
+:mod:`robot._numba`, which the kernel modules import: so this switch imports
+the kernels and they do not import it back.
+
 >>> isinstance(compiled(), bool)
 True
 """
 
 from __future__ import annotations
 
-import os
-from collections.abc import Callable
 from types import ModuleType
-from typing import Any, TypeVar
 
-__all__ = ["compiled", "jit", "kernels"]
+from ._numba import jit, load_numba
 
-F = TypeVar("F", bound=Callable[..., Any])
+__all__ = ["compiled", "ik_kernels", "jit", "kernels"]
 
-_numba: ModuleType | None = None
-_tried = False
 _kernels: ModuleType | None = None
-
-
-def _load_numba() -> ModuleType | None:
-    global _numba, _tried
-    if not _tried:
-        _tried = True
-        if os.environ.get("ROBOT_NUMBA", "1") != "0":
-            try:
-                import numba
-
-                _numba = numba
-            except Exception:  # pragma: no cover - a missing or broken numba means the fallback
-                _numba = None
-    return _numba
-
-
-def jit(fn: F) -> F:
-    """``numba.njit(cache=True, nogil=True, error_model="numpy")`` when numba is there, else the function itself."""
-    nb = _load_numba()
-    if nb is not None:
-        return nb.njit(cache=True, nogil=True, error_model="numpy")(fn)  # type: ignore[no-any-return]
-    return fn
+_ik_kernels: ModuleType | None = None
 
 
 def kernels() -> ModuleType:
-    """The module :mod:`robot._kernels` (compiled when numba is there), imported on first call."""
+    """The module :mod:`robot._kernels` (FK, Jacobian, LM; compiled when numba is there), imported on first call."""
     global _kernels
     if _kernels is None:
         from . import _kernels as k
@@ -68,6 +47,16 @@ def kernels() -> ModuleType:
     return _kernels
 
 
+def ik_kernels() -> ModuleType:
+    """The module :mod:`robot._ik_kernels` (the closed-form IK), imported on first call."""
+    global _ik_kernels
+    if _ik_kernels is None:
+        from . import _ik_kernels as k
+
+        _ik_kernels = k
+    return _ik_kernels
+
+
 def compiled() -> bool:
     """True when the kernels are compiled by numba (imports numba on the first call)."""
-    return _load_numba() is not None
+    return load_numba() is not None

@@ -31,18 +31,16 @@ array([1., 1., 0.])
 
 from __future__ import annotations
 
-import dataclasses
 import math
-import os
-from collections.abc import Sequence
-from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
+from collections.abc import Hashable, Sequence
 from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import _jit
+from . import _jit, ik
+from ._threads import run_blocks
+from .dh import CONVENTIONS, Convention, Link, link_parts
 from .errors import ArgumentError, ArgumentTypeError, JointLimitError
 from .transforms import check_transform, rpy2tr, tr2rpy
 
@@ -55,95 +53,10 @@ __all__ = [
 ]
 
 FloatArray = NDArray[np.float64]
-Convention = Literal["standard", "modified", "mdh-beta"]
-CONVENTIONS: tuple[str, ...] = ("standard", "modified", "mdh-beta")
 
 _CHUNK = 2048  # poses per block: temporaries stay small (cache, no mmap per array)
 _PARALLEL_MIN = 16 * _CHUNK  # below this many poses, one thread
-_MAX_THREADS = 8
 _SMALL = 64  # up to this many poses fkine_all multiplies stacked 4x4 matrices
-
-
-@dataclass(frozen=True)
-class Link:
-    """One link of a serial arm, in D-H parameters.
-
-    Parameters
-    ----------
-    a, alpha : float
-        Link length and twist (radians).  For the modified convention they are
-        ``a_{i-1}``, ``alpha_{i-1}``.
-    d : float
-        Link offset of a revolute joint.  Must be 0 for a prismatic joint,
-        whose ``d`` is ``q + offset``.
-    offset : float
-        Added to the joint variable: ``theta = q + offset`` (revolute) or
-        ``d = q + offset`` (prismatic).
-    kind : {"R", "P"}
-        Revolute or prismatic.
-    qlim : (float, float)
-        Joint range ``(lo, hi)`` in radians or length units.
-    beta : float
-        Rotation about y after ``Rx(alpha)`` (``"mdh-beta"`` convention only).
-    theta : float
-        Constant joint angle of a prismatic link (0 for revolute ones).
-    name : str
-        Axis name used in messages, e.g. ``"S"``; default ``"joint i"``.
-
-    Examples
-    --------
-    >>> Link(325.0, 0.0, 387.0, qlim=(-1, 1)).replace(a=326.0).a
-    326.0
-    >>> Link(0.0, 0.0, 5.0, kind="P")
-    Traceback (most recent call last):
-    ...
-    robot.errors.ArgumentError: prismatic link has d = 5.0; its d is q + offset, put constant parts in offset
-    """
-
-    a: float
-    alpha: float
-    d: float = 0.0
-    offset: float = 0.0
-    kind: Literal["R", "P"] = "R"
-    qlim: tuple[float, float] = (-math.inf, math.inf)
-    beta: float = 0.0
-    theta: float = 0.0
-    name: str = ""
-
-    def __post_init__(self) -> None:
-        for field in ("a", "alpha", "d", "offset", "beta", "theta"):
-            value = getattr(self, field)
-            try:
-                fval = float(value)
-            except (TypeError, ValueError) as exc:
-                raise ArgumentTypeError(f"Link.{field} must be a number, got {type(value).__name__} {value!r}") from exc
-            if not math.isfinite(fval):
-                raise ArgumentError(f"Link.{field} must be finite, got {fval}")
-            object.__setattr__(self, field, fval)
-        if self.kind not in ("R", "P"):
-            raise ArgumentError(f"Link.kind must be 'R' or 'P', got {self.kind!r}")
-        try:
-            lo, hi = (float(v) for v in self.qlim)
-        except (TypeError, ValueError) as exc:
-            raise ArgumentTypeError(f"Link.qlim must be a pair (lo, hi), got {self.qlim!r}") from exc
-        if not lo <= hi:
-            raise ArgumentError(f"Link.qlim = ({lo}, {hi}) must have lo <= hi")
-        object.__setattr__(self, "qlim", (lo, hi))
-        if self.kind == "P" and self.d != 0.0:
-            raise ArgumentError(
-                f"prismatic link has d = {self.d}; its d is q + offset, put constant parts in offset"
-            )
-        if self.kind == "R" and self.theta != 0.0:
-            raise ArgumentError(f"revolute link has theta = {self.theta}; its theta is q + offset, use offset")
-
-    @property
-    def revolute(self) -> bool:
-        """True for a revolute joint."""
-        return self.kind == "R"
-
-    def replace(self, **changes: Any) -> Link:
-        """A copy with some fields changed (like ``attrs.evolve``)."""
-        return dataclasses.replace(self, **changes)
 
 
 def _cos_sin(theta: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -162,30 +75,6 @@ def _cos_sin(theta: FloatArray) -> tuple[FloatArray, FloatArray]:
     t2 = t * t
     inv = 1.0 / (1.0 + t2)
     return (1.0 - t2) * inv, 2.0 * t * inv
-
-
-def _snap(x: float) -> float:
-    """Round cos/sin of table angles such as 90 or 180 degrees to exact 0, +-1."""
-    for v in (0.0, 1.0, -1.0):
-        if abs(x - v) < 1e-15:
-            return v
-    return x
-
-
-def _rx(alpha: float) -> FloatArray:
-    c, s = _snap(math.cos(alpha)), _snap(math.sin(alpha))
-    return np.array([[1, 0, 0, 0], [0, c, -s, 0], [0, s, c, 0], [0, 0, 0, 1.0]])
-
-
-def _ry(beta: float) -> FloatArray:
-    c, s = _snap(math.cos(beta)), _snap(math.sin(beta))
-    return np.array([[c, 0, s, 0], [0, 1, 0, 0], [-s, 0, c, 0], [0, 0, 0, 1.0]])
-
-
-def _tx(a: float) -> FloatArray:
-    T = np.eye(4)
-    T[0, 3] = a
-    return T
 
 
 class SerialArm:
@@ -250,7 +139,8 @@ class SerialArm:
         qlim.setflags(write=False)
         self._qlim = qlim
         self._build_plan()
-        self._ik_cache: Any = None
+        # per-instance memo of what other modules build from this (immutable) arm: the IK solvers
+        self._memo: dict[Hashable, Any] = {}
 
     # ------------------------------------------------------------ properties
     @property
@@ -318,17 +208,8 @@ class SerialArm:
         return f"SerialArm({self._name!r}, {kinds}, convention={self._convention!r})"
 
     # ---------------------------------------------------------- chain plan
-    def _link_parts(self, link: Link) -> tuple[FloatArray, FloatArray]:
-        """Constant matrices ``L, R`` with ``A = L @ Rz(theta) Tz(d) @ R``."""
-        if self._convention == "modified":
-            return _rx(link.alpha) @ _tx(link.a), np.eye(4)
-        right = _tx(link.a) @ _rx(link.alpha)
-        if self._convention == "mdh-beta":
-            right = right @ _ry(link.beta)
-        return np.eye(4), right
-
     def _build_plan(self) -> None:
-        parts = [self._link_parts(link) for link in self._links]
+        parts = [link_parts(link, self._convention) for link in self._links]
         n = self.n
         # fast plan: M_0 J_1 M_1 ... J_n M_n with M_0 = base L_1, M_i = R_i L_{i+1}, M_n = R_n tool
         consts = [self._base @ parts[0][0]]
@@ -434,25 +315,8 @@ class SerialArm:
         return T
 
     def _blocks(self, N: int, work: Any, min_parallel: int = _PARALLEL_MIN, chunk: int = _CHUNK) -> None:
-        """Run ``work(lo, hi)`` over blocks of ``chunk`` poses, on all cores for ``N >= min_parallel``.
-
-        numpy releases the GIL inside its loops, and the compiled kernels
-        (:mod:`robot._kernels`) release it altogether, so threads scale.
-        """
-        def run(lo: int, hi: int) -> None:
-            for start in range(lo, hi, chunk):
-                work(start, min(start + chunk, hi))
-
-        workers = min(os.cpu_count() or 1, _MAX_THREADS)
-        if N < min_parallel or workers < 2:
-            run(0, N)
-            return
-        # one contiguous share per thread, each a multiple of the block size
-        share = -(-N // (workers * chunk)) * chunk
-        bounds = [(lo, min(lo + share, N)) for lo in range(0, N, share)]
-        with ThreadPoolExecutor(max_workers=len(bounds)) as pool:
-            for future in [pool.submit(run, lo, hi) for lo, hi in bounds]:
-                future.result()
+        """``work(lo, hi)`` over blocks of ``chunk`` poses, threaded from ``min_parallel`` (:func:`robot._threads.run_blocks`)."""
+        run_blocks(N, work, min_parallel, chunk)
 
     def fkine(self, q: ArrayLike) -> FloatArray:
         """Pose of the tool, ``base @ A_1(q_1) ... A_n(q_n) @ tool``.
@@ -697,8 +561,6 @@ class SerialArm:
         ``T`` may be a stack ``(..., 4, 4)``: the result is then ``(..., n)``.
         See :mod:`robot.ik`.
         """
-        from . import ik
-
         return ik.ikine(self, T, q0)
 
     def ikine_all(self, T: ArrayLike, q0: ArrayLike | None = None) -> FloatArray:
@@ -707,8 +569,6 @@ class SerialArm:
         Raises :class:`NotImplementedError` for arms without a closed form and
         :class:`~robot.errors.UnreachableError` when ``k`` would be 0.
         """
-        from . import ik
-
         return ik.ikine_all(self, T, q0)
 
     def ikine_LM(self, T: ArrayLike, q0: ArrayLike | None = None, **options: Any) -> FloatArray:
@@ -716,15 +576,11 @@ class SerialArm:
 
         Options are those of :func:`robot.ik.ikine_LM`.
         """
-        from . import ik
-
         return ik.ikine_LM(self, T, q0, **options)
 
     @property
     def has_closed_form(self) -> bool:
         """True when :meth:`ikine_all` has an analytic solver for this arm."""
-        from . import ik
-
         return ik.closed_form_solver(self) is not None
 
 

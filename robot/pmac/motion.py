@@ -23,20 +23,36 @@ at Ixx15 and ends the program.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Callable
+from collections.abc import Callable, Mapping
+from typing import Protocol
 
 import numpy as np
 
 from robot.pmac.errors import PmacCommandError
 from robot.pmac.expr import evaluate
+from robot.pmac.motor import Motor
 from robot.pmac.profile import Arc, Line, Path, kernel_widths, limit_kernel
-from robot.pmac.program import AXES, Statement
+from robot.pmac.program import AXES, ProgramMemory, Statement
+from robot.pmac.variables import Variables
 
-if TYPE_CHECKING:
-    from robot.pmac.card import Card
-    from robot.pmac.motor import Motor
+__all__ = ["AxisDefinition", "CardState", "CoordinateSystem"]
 
-__all__ = ["AxisDefinition", "CoordinateSystem"]
+
+class CardState(Protocol):
+    """What a coordinate system reads and writes of its card.
+
+    :class:`robot.pmac.card.Card` has all of it; naming it here (rather than
+    importing the card) keeps the card above its coordinate systems: the card
+    builds them, they never import it.
+    """
+
+    vars: Variables
+    motors: Mapping[int, Motor]
+    memory: ProgramMemory
+    time: float
+
+    def set_variable(self, kind: str, n: int, value: float) -> None:
+        """Assign a variable (from the host or a program)."""
 
 _FEED_AXES = (0, 1, 2)
 
@@ -68,9 +84,9 @@ def _fmt(v: float) -> str:
 
 
 class CoordinateSystem:
-    """Coordinate system ``&number`` of ``card``."""
+    """Coordinate system ``&number`` of ``card`` (a :class:`~robot.pmac.card.Card`, or any :class:`CardState`)."""
 
-    def __init__(self, number: int, card: "Card") -> None:
+    def __init__(self, number: int, card: CardState) -> None:
         self.number = number
         self.card = card
         self.definitions: dict[int, AxisDefinition] = {}
@@ -100,7 +116,7 @@ class CoordinateSystem:
         self.timed = False
 
     # -- axes and motors -----------------------------------------------------------------
-    def motors(self) -> list["Motor"]:
+    def motors(self) -> list[Motor]:
         return [self.card.motors[n] for n in sorted(self.definitions)]
 
     def _matrix(self) -> tuple[np.ndarray, np.ndarray]:
