@@ -8,18 +8,23 @@ its own ``__all__``:
 * :mod:`robot.kinematics` -- :class:`Link`, :class:`SerialArm` (``fkine``,
   ``jacob0``, ``ikine`` ...), pose helpers;
 * :mod:`robot.arms` -- the reference arms: ``scara``, ``hp6``, ``mh12``, ``puma560``;
-* :mod:`robot.ik` -- closed-form and Levenberg-Marquardt inverse kinematics
-  (:mod:`robot.ik_batch`: the closed forms over many poses at once);
+* :mod:`robot.ik` -- closed-form and Levenberg-Marquardt inverse kinematics,
+  for one pose or a stack (:mod:`robot.ik_batch` keeps the name of the stack
+  entry point, :func:`~robot.ik.closed.solve_batch`);
 * :mod:`robot.calibration` -- distance-error model kinematic calibration;
 * :mod:`robot.errors` -- the exception hierarchy (each error also subclasses
   its builtin: :class:`~robot.errors.ArgumentError` is a ``ValueError``).
 
 Speed: ``fkine``/``jacob0`` of stacks, the closed forms (one pose or a stack)
 and ``ikine_LM`` (one pose or a stack) run in compiled kernels
-(:mod:`robot._kernels`) when numba is installed -- it is a dependency of the
+(:mod:`robot._kernels`, :mod:`robot._ik_kernels`) when numba is installed -- it is a dependency of the
 project, imported only when a kernel is first used.  Without it (or with
 ``ROBOT_NUMBA=0``) the same functions fall back to numpy and plain Python
 with the same results, only slower; see :mod:`robot._jit`.
+
+Inside the package imports point one way (``tests/test_shape_robot.py``
+checks it): no module imports one that imports it back, and nothing imports
+``cpn`` or ``analysis``.
 
 >>> import numpy as np
 >>> import robot

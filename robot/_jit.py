@@ -11,11 +11,12 @@ So nothing here imports numba until a kernel is first needed:
   machine code from ``__pycache__``), and ``fkine``/``jacob0`` of stacks, the
   closed-form IK and ``ikine_LM`` run in them;
 * without numba (or if it fails to import), or with the environment variable
-  ``ROBOT_NUMBA=0``, :func:`compiled` is False: ``fkine``, ``jacob0`` and the
-  closed forms use their numpy and scalar-Python versions (the same results,
-  a few times slower), and ``ikine_LM`` runs the very same kernel functions as
-  plain Python (the same algorithm and results, about a hundred times
-  slower).  Nothing fails to import.
+  ``ROBOT_NUMBA=0``, :func:`compiled` is False: ``fkine`` and ``jacob0`` use
+  their numpy versions (the same results, a few times slower), and the closed
+  forms and ``ikine_LM`` run the very same kernel functions as plain Python
+  (the same algorithm and results: the closed forms about 3 times slower for
+  one pose and 25 times for a stack, LM about a hundred times).  Nothing
+  fails to import.
 
 The decorator and the numba import itself live one floor down, in
 :mod:`robot._numba`, which the kernel modules import: so this switch imports

@@ -1,4 +1,4 @@
-"""Compiled kernels: forward kinematics, Levenberg-Marquardt and the closed-form IK.
+"""Compiled kernels: forward kinematics, the Jacobian and Levenberg-Marquardt.
 
 Plain scalar loops over numpy arrays, compiled by numba when it is installed
 (:mod:`robot._jit`); without numba the same functions run as Python.  They
@@ -16,7 +16,8 @@ conventions (``M_{i-1}`` holds the next link's left part in the modified one),
 which is all the geometric Jacobian needs.
 
 Nothing here validates its arguments: the public functions in
-:mod:`robot.kinematics`, :mod:`robot.ik` and :mod:`robot.ik_batch` do.
+:mod:`robot.kinematics` and :mod:`robot.ik` do.  The closed-form IK kernels
+are in :mod:`robot._ik_kernels`.
 """
 
 from __future__ import annotations

@@ -62,7 +62,8 @@ import os
 import stat
 from dataclasses import dataclass, field, replace as _dc_replace
 from pathlib import Path
-from typing import Any, Literal, Mapping, Protocol, Union
+from collections.abc import Mapping
+from typing import Any, Literal, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -170,7 +171,7 @@ class Dwell:
         object.__setattr__(self, "seconds", s)
 
 
-Step = Union[Move, Gripper, Speed, Dwell]
+Step = Move | Gripper | Speed | Dwell
 _STEP_TYPES = (Move, Gripper, Speed, Dwell)
 
 

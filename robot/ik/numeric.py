@@ -182,6 +182,13 @@ def ikine_LM(
             raise ArgumentError(f"q0 must have shape ({n},) for arm {arm.name!r}, got {q_start.shape}")
         return _lm_one(arm, setup, np.ascontiguousarray(Ta), np.ascontiguousarray(q_start), ilimit, slimit, seed,
                        joint_limits)
+    return _lm_stack(arm, setup, Ta, q0, ilimit, slimit, seed, joint_limits, errors)
+
+
+def _lm_stack(arm: Arm, setup: _LMSetup, Ta: FloatArray, q0: ArrayLike | None, ilimit: int, slimit: int, seed: int,
+              joint_limits: bool, errors: str) -> FloatArray:
+    """``ikine_LM`` of a stack ``(..., 4, 4)``: the compiled batch, then each pose it left alone."""
+    n = arm.n
     Tt = check_transform(Ta, name="T")
     lead = Tt.shape[:-2]
     flat = np.ascontiguousarray(Tt.reshape(-1, 4, 4))

@@ -19,7 +19,8 @@ the commanded and actual positions of each cycle are recorded in the trace.
 from __future__ import annotations
 
 import math
-from typing import NamedTuple, Sequence
+from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
 

@@ -37,7 +37,7 @@ While a buffer is open every other word is a program statement
 from __future__ import annotations
 
 import re
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 

@@ -25,7 +25,6 @@ from __future__ import annotations
 import os
 from pathlib import Path
 from types import TracebackType
-from typing import Union
 
 from robot.pmac.card import Card, Trace
 from robot.pmac.commands import CommandPort
@@ -92,7 +91,7 @@ class CommStatus(int):
         return f"CommStatus({name}, chars={int(self) & 0x0FFFFFFF})"
 
 
-PathOrText = Union[str, "os.PathLike[str]"]
+PathOrText = str | os.PathLike[str]
 
 
 class PComm32:
