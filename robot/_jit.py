@@ -14,8 +14,8 @@ So nothing here imports numba until a kernel is first needed:
   ``ROBOT_NUMBA=0``, :func:`compiled` is False: ``fkine`` and ``jacob0`` use
   their numpy versions (the same results, a few times slower), and the closed
   forms and ``ikine_LM`` run the very same kernel functions as plain Python
-  (the same algorithm and results: the closed forms about 3 times slower for
-  one pose and 25 times for a stack, LM about a hundred times).  Nothing
+  (the same algorithm and results: the closed forms 2 to 3 times slower for
+  one pose and about 20 times for a stack, LM about a hundred times).  Nothing
   fails to import.
 
 The decorator and the numba import itself live one floor down, in
