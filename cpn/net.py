@@ -40,6 +40,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping
 from typing import Any
 
+from .binding_plan import BindingPlan
 from .compiler import CompiledTransition, compile_transition
 from .encoding import encode_state
 from .succ_cache import SuccessorCache
@@ -192,6 +193,10 @@ class Net:
     def source(self, transition: str | int | TransitionInstance) -> str:
         """The generated Python source of a transition instance."""
         return self._compiled[self.transition(transition).index].source
+
+    def binding_plan(self, transition: str | int | TransitionInstance) -> BindingPlan:
+        """The binding plan of a transition instance (:mod:`cpn.binding_plan`; ``print`` it)."""
+        return self._compiled[self.transition(transition).index].plan
 
     # -- states -------------------------------------------------------------
     def state(self, marking: Mapping[str, Any], time: Any = 0) -> State:

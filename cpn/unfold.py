@@ -213,7 +213,7 @@ def _add(acc: dict, term: Any, k: int, binding: dict) -> None:
 
 def unfold(net: Any, max_slots: int = MAX_SLOTS, max_transitions: int = MAX_TRANSITIONS) -> Unfolding:
     """The unfolding of *net* (see the module docstring), or :class:`NotUnfoldable`."""
-    from .compiler import _code_out
+    from .runtime import code_out as _code_out
 
     if net.is_timed:
         raise _fail(net, "it is timed (the compiled backend runs untimed nets)")
