@@ -16,6 +16,11 @@ A net compiles each transition instance once, in two stages:
    * ``apply(M, binding, now)`` returns the marking tuple after the occurrence;
    * ``succ`` and ``explore`` (untimed nets) fuse the two.
 
+A *constant* transition (an untimed net's transition whose arcs all carry
+constant tokens, with no guard or code: every transition of a P/T net) skips
+both stages when the net is built: :mod:`cpn.constant` runs it from data, and
+its plan and source are made only when asked for.
+
 The plan is kept in :attr:`CompiledTransition.plan` (``print`` it) and the
 generated source in :attr:`CompiledTransition.source`, for the curious.
 """
@@ -26,6 +31,7 @@ from collections.abc import Callable
 from typing import Any
 
 from .binding_plan import BindingPlan, binding_plan
+from .constant import ConstantMemo, ConstantTransition, constant_transition
 from .emit import generate
 from .flatten import FlatNet, FlatTransition
 from .inscriptions import Var
@@ -41,15 +47,17 @@ class CompiledTransition:
     generated functions (``enum``, ``apply``, ``succ``, ``explore``, their
     ``source`` and ``namespace``) are made the first time one is asked for,
     so a large net loads in time linear in its size and a backend that never
-    runs them (the compiled one) never pays for them.
+    runs them (the compiled one) never pays for them.  A constant transition
+    (*constant* given) runs the shared functions of :mod:`cpn.constant` and
+    makes its plan only when asked for.
     """
 
     _LAZY = frozenset(("enum", "apply", "succ", "explore", "namespace", "source"))
 
     def __init__(self, index: int, name: str, priority: int, variables: tuple[str, ...],
                  reads: frozenset[int], writes: frozenset[int], inputs: frozenset[int],
-                 outputs: frozenset[int], build: Callable[[], tuple[dict, str]],
-                 memo_places: frozenset[int] = frozenset(), plan: BindingPlan | None = None) -> None:
+                 outputs: frozenset[int], make_plan: Callable[[], BindingPlan], check_colours: bool = True,
+                 memo_places: frozenset[int] = frozenset(), constant: ConstantTransition | None = None) -> None:
         self.index = index
         self.name = name
         self.priority = priority
@@ -58,28 +66,40 @@ class CompiledTransition:
         self.writes = writes
         self.inputs = inputs
         self.outputs = outputs
-        self._build = build
+        self._make_plan = make_plan
+        self._check_colours = check_colours
         self._instance: Any = None
         self.memo_places = memo_places  # places explore() takes a memo dict for (X[p])
-        self.plan = plan
+        self.constant = constant
+        if constant is not None:
+            self.enum = constant.enum
+            self.apply = constant.apply
+            self.succ = constant.succ
+            self.explore = constant.explore
 
     def bind_instance(self, ti: Any) -> None:
         """The transition instance the fused generators put in their binding elements."""
         self._instance = ti
+        if self.constant is not None:
+            self.constant.instance = ti
         ns = self.__dict__.get("namespace")
         if ns is not None:
             ns["_T"] = ti
 
     def __getattr__(self, name: str) -> Any:
+        if name == "plan":
+            self.plan = self._make_plan()
+            return self.plan
         if name in CompiledTransition._LAZY:
-            ns, source = self._build()
+            ns, source = generate(self.plan, self._check_colours)
             ns["_T"] = self._instance
             self.namespace = ns
             self.source = source
-            self.enum = ns["enum"]
-            self.apply = ns["apply"]
-            self.succ = ns.get("succ")
-            self.explore = ns.get("explore")
+            if self.constant is None:
+                self.enum = ns["enum"]
+                self.apply = ns["apply"]
+                self.succ = ns.get("succ")
+                self.explore = ns.get("explore")
             return self.__dict__[name]
         raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 
@@ -93,16 +113,29 @@ def compile_transition(
     globals_: dict[str, Var],
     check_colours: bool = True,
     timed_net: bool | None = None,
+    memo: ConstantMemo | None = None,
 ) -> CompiledTransition:
     """Plan one transition instance; its enum/apply functions are generated on first use.
 
     *timed_net* (whether any place is timed) is computed when not given; a
     net passes it, so that building a net does not scan its places once per
-    transition.
+    transition, and one *memo* of what its constant inscriptions are
+    (:class:`cpn.constant.ConstantMemo`).
     """
-    plan = binding_plan(flat, ft, globals_, check_colours, timed_net)
+    if timed_net is None:
+        timed_net = any(p.colour_set.timed for p in flat.places)
+    tn: bool = timed_net
+
+    def make_plan() -> BindingPlan:
+        return binding_plan(flat, ft, globals_, check_colours, tn)
+
+    const = constant_transition(ft, flat.places, tn, check_colours, memo)
+    if const is not None:
+        return CompiledTransition(ft.index, ft.name, ft.decl.priority, (), const.reads, const.writes, const.inputs,
+                                  const.outputs, make_plan, check_colours, const.memo_places, const)
+    plan = make_plan()
     inputs = frozenset(plan.input_places)
-    return CompiledTransition(
+    c = CompiledTransition(
         index=ft.index,
         name=ft.name,
         priority=ft.decl.priority,
@@ -111,7 +144,9 @@ def compile_transition(
         writes=plan.written,
         inputs=inputs,
         outputs=frozenset(p for p, _ in plan.outputs),
-        build=lambda: generate(plan, check_colours),
+        make_plan=make_plan,
+        check_colours=check_colours,
         memo_places=plan.memo_places,
-        plan=plan,
     )
+    c.plan = plan
+    return c

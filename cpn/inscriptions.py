@@ -40,6 +40,7 @@ from typing import Any
 
 from .colours import ColourSet
 from .errors import InscriptionError
+from .multiset import MultiSet
 
 __all__ = [
     "Var",
@@ -236,8 +237,6 @@ def term_list(inscription: Any) -> list[tuple[int, Any]]:
     A :class:`~cpn.multiset.MultiSet` constant becomes one constant term per
     distinct value.
     """
-    from .multiset import MultiSet
-
     if isinstance(inscription, Sum):
         out: list[tuple[int, Any]] = []
         for t in inscription.terms:

@@ -30,7 +30,7 @@ from typing import Any
 
 from .colours import ColourSet
 from .errors import HierarchyError, ModelError
-from .inscriptions import P_NORMAL, Var, term_list
+from .inscriptions import P_NORMAL, Tuple, Var, term_list
 from .multiset import MultiSet, TimedMultiSet
 
 __all__ = ["Module", "Place", "Transition", "Arc", "Substitution", "PORT_KINDS"]
@@ -329,7 +329,7 @@ class Module:
             raise ModelError(f"{where}: both ends are places; an arc joins a place and a transition")
         if inscription is None:
             inscription = ()
-        term_list(inscription)  # validates early
+        terms = term_list(inscription)  # validates early
         if src_is_place:
             pl = self._resolve_place(source, where)
             tr = self._resolve_transition(target, where)
@@ -352,7 +352,7 @@ class Module:
             self._arcs.append(arc)
             if both:
                 self._arcs.append(Arc(pl, tr, "in", inscription))
-        self._note_vars(inscription)
+        self._note_vars(terms)
         return arc
 
     def both(self, place: Any, transition: Any, inscription: Any = None) -> Arc:
@@ -375,16 +375,14 @@ class Module:
         self._arcs.append(arc)
         return arc
 
-    def _note_vars(self, inscription: Any) -> None:
-        for _, term in term_list(inscription):
+    def _note_vars(self, terms: list[tuple[int, Any]]) -> None:
+        for _, term in terms:
             for v in _pattern_vars(term):
                 if v.name not in self._declared:
                     self._declared[v.name] = v
 
 
 def _pattern_vars(term: Any) -> list[Var]:
-    from .inscriptions import Tuple
-
     if isinstance(term, Var):
         return [term]
     if isinstance(term, Tuple):

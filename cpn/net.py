@@ -42,6 +42,7 @@ from typing import Any
 
 from .binding_plan import BindingPlan
 from .compiler import CompiledTransition, compile_transition
+from .constant import ConstantMemo
 from .encoding import encode_state
 from .succ_cache import SuccessorCache
 from .errors import CPNError, ModelError, NotEnabledError, UnknownElementError
@@ -105,7 +106,8 @@ class Net:
             PlaceInstance(p.index, p.name, p.colour_set, p.module, p.instance, tuple(p.members)) for p in flat.places
         )
         timed_net = any(p.colour_set.timed for p in flat.places)
-        compiled = [compile_transition(flat, ft, globals_, check_colours, timed_net) for ft in flat.transitions]
+        memo = ConstantMemo()
+        compiled = [compile_transition(flat, ft, globals_, check_colours, timed_net, memo) for ft in flat.transitions]
         self._compiled: tuple[CompiledTransition, ...] = tuple(compiled)
         self.transitions: tuple[TransitionInstance, ...] = tuple(
             TransitionInstance(c.index, c.name, ft.module.name, ft.instance, c.priority, c.variables, c.reads, c.writes)
@@ -134,6 +136,7 @@ class Net:
         for c in compiled:
             groups.setdefault(c.priority, []).append(c.index)
         self._groups = [(prio, tuple(idx)) for prio, idx in sorted(groups.items())]
+        self._filters = [_witness_filter(compiled, idx) for _, idx in self._groups]
         self._single_priority = len(self._groups) <= 1
         self._writes = tuple(tuple(sorted(t.writes)) for t in self.transitions)
         self._timed_flags = tuple(p.colour_set.timed for p in self.places)
@@ -277,9 +280,9 @@ class Net:
         comp = self._compiled
         trs = self.transitions
         BE = BindingElement
-        for _, group in self._groups:
+        for g, (_, group) in enumerate(self._groups):
             out = []
-            for i in group:
+            for i in _candidates(self._filters[g], group, marking):
                 t = trs[i]
                 for b in comp[i].enum(marking):
                     out.append(BE(t, b))
@@ -361,9 +364,9 @@ class Net:
         if not self.is_timed:
             m = state[0]
             comp = self._compiled
-            for _, group in self._groups:
+            for g, (_, group) in enumerate(self._groups):
                 out: list = []
-                for i in group:
+                for i in _candidates(self._filters[g], group, m):
                     out.extend(comp[i].succ(m))
                 if out:
                     return out
@@ -399,9 +402,9 @@ class Net:
             if cache is None or cache.store is not store:
                 cache = self._succ_cache = SuccessorCache(self, store)
             fns = cache.fns
-            for _, group in self._groups:
+            for g, (_, group) in enumerate(self._groups):
                 out: list = []
-                for i in group:
+                for i in _candidates(self._filters[g], group, marking):
                     out.extend(fns[i](marking, key))
                 if out:
                     return out
@@ -487,6 +490,49 @@ def _var_cs(ft: Any, name: str, globals_: dict) -> Any:
             return v.colour_set
     v = ft.module._declared.get(name) or globals_.get(name)
     return v.colour_set if v is not None else None
+
+
+#: a priority group of at least this many transition instances skips those whose witness place is empty
+_FILTER_MIN = 64
+
+
+def _witness_filter(compiled: Any, group: tuple[int, ...]) -> tuple[tuple, tuple] | None:
+    """For a large priority group: ``(always, ((place, transitions), ...))``.
+
+    Each transition instance with an input place that must not be empty for
+    it to be enabled (its generated code returns at once when it is: a place
+    of the plan's ``nonempty``) is listed under the first such place, its
+    *witness*; the others are always tried.  In a marking, only the listed
+    transitions of the non-empty places need to be tried: the others yield
+    nothing.  None for a small group (trying them all is as fast)."""
+    if len(group) < _FILTER_MIN:
+        return None
+    always: list[int] = []
+    by_place: dict[int, list[int]] = {}
+    for i in group:
+        c = compiled[i]
+        if c.constant is not None:
+            witness = c.constant.demands[0][0] if c.constant.demands else None
+        else:
+            witness = c.plan.nonempty[0] if c.plan.nonempty else None
+        if witness is None:
+            always.append(i)
+        else:
+            by_place.setdefault(witness, []).append(i)
+    return tuple(always), tuple((p, tuple(ts)) for p, ts in sorted(by_place.items()))
+
+
+def _candidates(fil: tuple | None, group: tuple[int, ...], marking: tuple) -> Any:
+    """The transition instances of *group* that may be enabled in *marking*, in index order."""
+    if fil is None:
+        return group
+    always, by_place = fil
+    out = list(always)
+    for p, ts in by_place:
+        if marking[p]._d:
+            out.extend(ts)
+    out.sort()
+    return out
 
 
 _NET_SUCCESSORS = Net.successors

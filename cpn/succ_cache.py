@@ -46,14 +46,16 @@ class SuccessorCache:
     """
 
     __slots__ = ("store", "memos", "fns", "_direct", "_meta", "_tables", "_stats", "_adds", "_deltas",
-                 "_delta_list")
+                 "_delta_list", "_compiled")
 
     def __init__(self, net: Any, store: Any) -> None:
         self.store = store
         # per transition: the memo dicts its generated explore() keeps per place (X)
         self.memos = [{p: {} for p in c.memo_places} for c in net._compiled]
-        self._direct = [partial(c.explore, store.interners, m) for c, m in zip(net._compiled, self.memos)]
-        self.fns: list = list(self._direct)
+        # the generated code of a transition is compiled only when first asked for (see _direct_fn)
+        self._compiled = net._compiled
+        self._direct: list = [None] * len(net.transitions)
+        self.fns: list = [None] * len(net.transitions)
         self._meta: list = [None] * len(net.transitions)
         self._tables: list[dict] = [{} for _ in net.transitions]
         self._stats = [[0, 0] for _ in net.transitions]  # hits, look-ups
@@ -78,10 +80,10 @@ class SuccessorCache:
         st = self._stats[i]
         st[1] += 1
         if st[1] == _TRIAL and st[0] < _TRIAL * _MIN_HIT_RATE:
-            self.fns[i] = self._direct[i]  # from now on, straight to the generated code
+            self.fns[i] = self._direct_fn(i)  # from now on, straight to the generated code
             table.clear()
         if entry is None:
-            out = list(self._direct[i](marking, key))
+            out = list(self._direct_fn(i)(marking, key))
             if len(table) >= _MAX_ENTRIES:
                 table.clear()
             table[k] = self._record(out, marking, key, absolute, added)
@@ -112,6 +114,13 @@ class SuccessorCache:
         if hit:  # a look-up counts as a hit only if the output places' sums were known too
             st[0] += 1
         return res
+
+    def _direct_fn(self, i: int) -> Any:
+        """Transition instance *i*'s generated ``explore`` with this store's interners and its memos."""
+        fn = self._direct[i]
+        if fn is None:
+            fn = self._direct[i] = partial(self._compiled[i].explore, self.store.interners, self.memos[i])
+        return fn
 
     def _record(self, out: list, marking: tuple, key: tuple, absolute: tuple, added: tuple) -> list:
         tables = self.store.tables

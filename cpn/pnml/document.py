@@ -89,6 +89,8 @@ def check_depth(net: ET.Element) -> None:
     """Refuse a ``<structure>`` nested deeper than :data:`MAX_STRUCTURE_DEPTH` (iteratively:
     the nesting itself must not exhaust the stack).  Only labels are walked, so a large
     P/T net (no structures) costs one pass of ``iter`` in C."""
+    if next(net.iterfind(".//{*}structure"), None) is None:
+        return  # one pass: a P/T net has no structures
     for tag in ("place", "transition", "arc", "declaration"):
         for owner in net.iterfind(f".//{{*}}{tag}"):
             for st in owner.iterfind(".//{*}structure"):
