@@ -161,6 +161,16 @@ class Tuple(Pattern):
         return "Tuple(" + ", ".join(repr(i) for i in self.items) + ")"
 
 
+
+def _multiset_variables(p: Pattern) -> tuple[str, ...]:
+    """The variables of a multiset pattern (copies or a sum), in order of first use."""
+    out: list[str] = []
+    for _, t in term_list(p):
+        for v in _term_vars(t):
+            if v not in out:
+                out.append(v)
+    return tuple(out)
+
 class Copies(Pattern):
     """``k`` copies of a pattern (CPN ML ``k`pattern``)."""
 
@@ -173,12 +183,7 @@ class Copies(Pattern):
         self.pattern = pattern
 
     def variables(self) -> tuple[str, ...]:
-        out: list[str] = []
-        for _, t in term_list(self):
-            for v in _term_vars(t):
-                if v not in out:
-                    out.append(v)
-        return tuple(out)
+        return _multiset_variables(self)
 
     def __repr__(self) -> str:
         return f"Copies({self.count}, {self.pattern!r})"
@@ -193,12 +198,7 @@ class Sum(Pattern):
         self.terms = terms
 
     def variables(self) -> tuple[str, ...]:
-        out: list[str] = []
-        for _, t in term_list(self):
-            for v in _term_vars(t):
-                if v not in out:
-                    out.append(v)
-        return tuple(out)
+        return _multiset_variables(self)
 
     def __repr__(self) -> str:
         return "Sum(" + ", ".join(repr(t) for t in self.terms) + ")"

@@ -38,13 +38,13 @@ def _is_type_checking(test: ast.expr) -> bool:
         (isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING")
 
 
-def _imports(tree: ast.AST) -> list[ast.Import | ast.ImportFrom]:
-    """Every import statement, at any depth, except those under ``if TYPE_CHECKING:``."""
+def _imports(tree: ast.AST, type_checking: bool = False) -> list[ast.Import | ast.ImportFrom]:
+    """Every import statement, at any depth; those under ``if TYPE_CHECKING:`` only if *type_checking*."""
     out: list[ast.Import | ast.ImportFrom] = []
 
     def walk(node: ast.AST) -> None:
         for child in ast.iter_child_nodes(node):
-            if isinstance(child, ast.If) and _is_type_checking(child.test):
+            if not type_checking and isinstance(child, ast.If) and _is_type_checking(child.test):
                 for other in child.orelse:
                     walk(other)
                 continue
@@ -56,7 +56,7 @@ def _imports(tree: ast.AST) -> list[ast.Import | ast.ImportFrom]:
     return out
 
 
-def import_graph(root: pathlib.Path = ROOT) -> nx.DiGraph:
+def import_graph(root: pathlib.Path = ROOT, type_checking: bool = False) -> nx.DiGraph:
     """Module -> module it imports (resolved to the nearest module of the four packages;
     ``from pkg import name`` points at ``pkg.name`` when that is a module, else at ``pkg``)."""
     mods = _modules(root)
@@ -70,7 +70,7 @@ def import_graph(root: pathlib.Path = ROOT) -> nx.DiGraph:
     for mod, (path, is_pkg) in mods.items():
         g.add_node(mod)
         base = mod.split(".") if is_pkg else mod.split(".")[:-1]
-        for node in _imports(ast.parse(path.read_text(), str(path))):
+        for node in _imports(ast.parse(path.read_text(), str(path)), type_checking):
             if isinstance(node, ast.Import):
                 targets = [a.name for a in node.names]
             else:
@@ -106,6 +106,13 @@ def test_no_import_loops(graph: nx.DiGraph) -> None:
     assert not loops, "import loops:\n" + "\n".join(" -> ".join(c) for c in loops)
 
 
+def test_robot_has_no_loops_even_through_annotations() -> None:
+    """robot/ is stricter: its type-checking imports make no loop either."""
+    g = import_graph(type_checking=True)
+    loops = _cycles(g.subgraph([m for m in g if m.split(".")[0] == "robot"]))
+    assert not loops, "import loops:\n" + "\n".join(" -> ".join(c) for c in loops)
+
+
 def test_the_loop_finder_finds_a_loop(tmp_path: pathlib.Path) -> None:
     """The check above can fail: a loop through a function-local import is found;
     one through ``if TYPE_CHECKING:`` is not."""
@@ -119,6 +126,7 @@ def test_the_loop_finder_finds_a_loop(tmp_path: pathlib.Path) -> None:
     (tmp_path / "robot" / "d.py").write_text("from robot.c import C\n")
     loops = _cycles(import_graph(tmp_path))
     assert len(loops) == 1 and loops[0][0].startswith("cpn.")
+    assert len(_cycles(import_graph(tmp_path, type_checking=True))) == 2
 
 
 def _imported_packages(graph: nx.DiGraph, package: str) -> dict[str, set[str]]:

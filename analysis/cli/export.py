@@ -10,16 +10,17 @@ from __future__ import annotations
 
 import argparse
 
+from .options import add_model_arguments
+
 __all__ = ["register"]
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser("export", help="write a model as a CPN Tools .cpn file or as PNML",
                               description=__doc__.split("\n\n")[0])
-    p.add_argument("model", metavar="MODEL", help="pkg.module:attr, file.py[:attr], file.pnml or file.cpn")
+    add_model_arguments(p)
     p.add_argument("--format", choices=("cpn", "pnml"), default="cpn", help="the file format (default: cpn)")
     p.add_argument("--out", required=True, metavar="FILE", help="the file to write")
-    p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help="a model parameter")
     p.add_argument("--layout", choices=("auto", "dot", "grid"), default="auto",
                    help="node positions for .cpn: Graphviz dot (auto: when installed) or a grid")
     p.set_defaults(func=_run)

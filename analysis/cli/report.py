@@ -32,6 +32,7 @@ from typing import Any
 from cpn.errors import CPNError
 
 from ..files import write_atomic
+from .options import add_model_arguments, count_option, seconds_option
 
 __all__ = ["register", "run", "write_atomic", "timed_note", "dead_markings_text", "path_text"]
 
@@ -47,9 +48,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
         description="Explore the state space of MODEL and print the standard report "
                     "(Statistics, Boundedness, Home, Liveness, Fairness).",
     )
-    p.add_argument("model", metavar="MODEL", help="pkg.module:attr, file.py[:attr], file.pnml or file.cpn")
-    p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
-                   help="parameter for a model function (repeatable; values are Python literals)")
+    add_model_arguments(p)
     p.add_argument("--format", choices=("text", "json", "html"), default="text")
     p.add_argument("--out", metavar="PATH", help="write the report here (atomically) and print a summary")
     p.add_argument("--max-nodes", type=count_option, default=None, metavar="N")
@@ -83,35 +82,10 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     return p
 
 
-#: the largest node or arc limit: no state space comes near it, and the compiled backend counts in int64
-MAX_COUNT = 2**62
 
 
-def count_option(text: str) -> int:
-    """An argparse type: an integer 0 .. :data:`MAX_COUNT`.
-
-    >>> count_option("5")
-    5
-    >>> count_option("-1")
-    Traceback (most recent call last):
-    ...
-    argparse.ArgumentTypeError: '-1' is not a count: expected an integer from 0 to 2**62
-    """
-    t = text.strip()
-    if not (t.isascii() and t.isdigit()) or len(t) > 19 or int(t) > MAX_COUNT:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a count: expected an integer from 0 to 2**62")
-    return int(t)
 
 
-def seconds_option(text: str) -> float:
-    """An argparse type: a number of seconds >= 0 (``inf`` for no limit), never NaN."""
-    try:
-        v = float(text)
-    except ValueError:
-        v = float("nan")
-    if not v >= 0:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds: expected a number >= 0")
-    return v
 
 
 def _lazy(module: str, what: str) -> Any:

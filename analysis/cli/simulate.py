@@ -32,7 +32,7 @@ from typing import Any
 from cpn.simlog import write_log
 from cpn.simulator import RunResult, Simulator
 
-from .report import count_option
+from .options import add_model_arguments, count_option
 from ..files import check_output_path
 from ..loading import ModelLoadError, _guarded, load_model, model_files, params_for
 from ..performance.render import FORMATS, plot_monitors, render_text, write_report
@@ -51,9 +51,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
         description="Simulate MODEL: fire randomly chosen enabled binding elements, observe monitors, "
                     "and report their statistics.",
     )
-    p.add_argument("model", metavar="MODEL", help="pkg.module:attr, file.py[:attr], file.pnml or file.cpn")
-    p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
-                   help="parameter for a model function (repeatable; values are Python literals)")
+    add_model_arguments(p)
     p.add_argument("--steps", type=count_option, default=None, metavar="N", help="stop after N steps")
     p.add_argument("--until", type=_time_option, default=None, metavar="TIME", help="stop at model time TIME")
     p.add_argument("--seed", type=_seed_option, default=None, help="random seed, an integer >= 0 (default: fresh, printed)")

@@ -42,6 +42,7 @@ import cpn
 from cpn import BindingElement, State
 from cpn.errors import CPNError
 
+from ..bfs import check_limits
 from ..statespace import StateSpace
 from ..store import ArcStore, StateStore
 from .backends import Backend, InlineBackend, ProcessBackend
@@ -305,11 +306,7 @@ def partitioned_state_space(
     spec = as_spec(model, params)
     if not isinstance(partitions, int) or isinstance(partitions, bool) or partitions < 1:
         raise CPNError(f"partitions must be a positive int, got {partitions!r}")
-    for name, val in (("max_nodes", max_nodes), ("max_arcs", max_arcs)):
-        if val is not None and (not isinstance(val, int) or isinstance(val, bool) or val < 0):
-            raise CPNError(f"{name} must be a non-negative int or None, got {val!r}")
-    if max_seconds is not None and not max_seconds >= 0:
-        raise CPNError(f"max_seconds must be a non-negative number or None, got {max_seconds!r}")
+    check_limits(max_nodes, max_arcs, max_seconds)
     if keep not in KEEP_OPTIONS:
         raise CPNError(f"keep must be one of {KEEP_OPTIONS}, got {keep!r}")
     net = spec.build()  # fail here, with a clear message, before any worker starts
