@@ -64,6 +64,7 @@ from __future__ import annotations
 
 import contextlib
 import contextvars
+from bisect import insort as _insort
 import numbers
 import random
 from collections.abc import Iterable, Iterator
@@ -74,11 +75,13 @@ import numpy as np
 
 from .errors import CPNError, NotEnabledError
 from .net import Net
+from .sim_index import dependency_index
 from .state import BindingElement, State
 
 __all__ = ["Simulator", "RunResult", "LogEntry", "SimulationError", "make_random", "current_random", "random_source"]
 
 _POLICIES = ("binding", "transition")
+_BACKENDS = ("auto", "compiled", "python", "reference")
 
 
 class SimulationError(CPNError, RuntimeError):
@@ -198,6 +201,10 @@ class Simulator:
         instances, then over their bindings).
     state:
         Start from this state instead of the initial state.
+    backend:
+        ``"auto"`` (the default), ``"compiled"``, ``"python"`` or
+        ``"reference"``; see *Backends* in the module docstring.  All four
+        make the same choices: the same seed gives the same run.
     """
 
     def __init__(
@@ -208,9 +215,13 @@ class Simulator:
         log: bool = False,
         policy: str = "binding",
         state: State | None = None,
+        backend: str = "auto",
     ) -> None:
         if policy not in _POLICIES:
             raise SimulationError(f"policy must be one of {_POLICIES}, got {policy!r}")
+        if backend not in _BACKENDS:
+            raise SimulationError(f"backend must be one of {_BACKENDS}, got {backend!r}")
+        self.backend = backend
         self.net = net
         self.policy = policy
         self._rng, self.seed = make_random(seed)
@@ -226,6 +237,11 @@ class Simulator:
         self._cache: list[list] = []
         self._cache_marking: tuple | None = None
         self._affected_cache: list[tuple[int, ...]] | None = None
+        self._index = dependency_index(net) if backend != "reference" else None
+        self._pcache: tuple = ()
+        self._pcache_marking: tuple | None = None
+        self._switch_at = -1
+        self._kernel: Any = None
         self.attach(*monitors)
 
     # -- monitors ---------------------------------------------------------
@@ -351,12 +367,17 @@ class Simulator:
         self._check_open()
         try:
             with random_source(self._rng):
-                done, reason, bp = self._loop(steps, until)
+                done, reason, bp = self._dispatch(steps, until)
         except KeyboardInterrupt:
             done, reason, bp = self._done, "interrupted", None
         if finish:
             self.finish()
         return RunResult(done, self.steps, self.state.time, self.state, reason, bp)
+
+    def _dispatch(self, steps: int | None, until: Any) -> tuple[int, str, str | None]:
+        if self.backend == "reference":
+            return self._loop_reference(steps, until)
+        return self._loop_python(steps, until)
 
     # -- the enabling cache ---------------------------------------------------
     # Per transition instance, the list of its enabled bindings in the current
@@ -374,7 +395,9 @@ class Simulator:
         trs = self.net.transitions
         return [tuple(u.index for u in trs if u.reads & t.writes) for t in trs]
 
-    def _loop(self, steps: int | None, until: Any) -> tuple[int, str, str | None]:
+    def _loop_reference(self, steps: int | None, until: Any) -> tuple[int, str, str | None]:
+        """The simulator before the dependency index (``backend="reference"``): kept as
+        the reference the faster paths are tested against, and for the benchmark."""
         net = self.net
         comp = net._compiled
         trs = net.transitions
@@ -487,4 +510,191 @@ class Simulator:
             if be is not None:
                 self._last = be
             self._cache_marking = state.marking if ok else None
+        return done, reason, bp
+
+    # -- the Python path on the dependency index --------------------------------
+    # Per transition instance, the prefixes of its enabled bindings in the current
+    # marking (timed: ``(prefix, ready time)`` pairs), each standing for ``mult``
+    # bindings (:mod:`cpn.sim_index`), their count, and (timed) their earliest
+    # ready time; ``active`` lists, in index order, the transition instances with
+    # an enabled binding.  After a step of j only ``affected[j]`` are enumerated
+    # again.  The choices are those of :meth:`_loop_reference`: the same random
+    # numbers pick the same binding elements.
+    def _prefresh(self, marking: tuple) -> tuple:
+        ix = self._index
+        timed = self.net.is_timed
+        ent: list[list] = []
+        cnt: list[int] = []
+        minrt: list[Any] = []
+        active: list[int] = []
+        for j, plan in enumerate(ix.plans):
+            lst = list(plan.enum(marking))
+            ent.append(lst)
+            cnt.append(len(lst) * plan.mult)
+            if timed:
+                minrt.append(min(rt for _, rt in lst) if lst else None)
+            if lst:
+                active.append(j)
+        pc = (ent, cnt, minrt, active, [sum(cnt)])
+        self._pcache, self._pcache_marking = pc, marking
+        return pc
+
+    def _loop_python(self, steps: int | None, until: Any) -> tuple[int, str, str | None]:
+        net = self.net
+        ix = self._index
+        comp = net._compiled
+        trs = net.transitions
+        plans = ix.plans
+        enums = [pl.enum for pl in plans]
+        mults = [pl.mult for pl in plans]
+        combos = [None if not pl.extra else pl.combos for pl in plans]
+        prio = ix.priority
+        affected = ix.affected
+        ngroups = len(ix.groups)
+        rnd = self._rng.random
+        triggers = self._triggers
+        log = self.log
+        by_transition = self.policy == "transition"
+        timed = net.is_timed
+        fast = not timed and not by_transition and ngroups == 1
+        limit = -1 if steps is None else steps
+        self._done = done = 0
+        state = self.state
+        if until is not None and state.time > until:
+            return 0, "until", None
+        m = state.marking
+        pc = self._pcache if self._pcache_marking is m else self._prefresh(m)
+        ent, cnt, minrt, active, tot = pc
+        total = tot[0]
+        reason, bp = "steps", None
+        BE = BindingElement
+        first = self.steps
+        be = None
+        ok = False
+        switch = self._switch_at
+        insort = _insort
+        try:
+            while done != limit:
+                if done == switch:
+                    reason = "switch"
+                    break
+                if timed:
+                    now = state.time
+                    if not active:
+                        reason = "dead"
+                        break
+                    t = min([minrt[j] for j in active])
+                    if t < now:
+                        t = now
+                    if until is not None and t > until:
+                        if until > now:
+                            state = state.replace(time=until)
+                        reason = "until"
+                        break
+                    ready = [j for j in active if minrt[j] <= t]
+                    if ngroups > 1 and len(ready) > 1:
+                        best = min([prio[j] for j in ready])
+                        ready = [j for j in ready if prio[j] == best]
+                    lists = []
+                    counts = []
+                    for j in ready:
+                        lst = ent[j]
+                        if len(lst) > 1:
+                            lst = [b for b, rt in lst if rt <= t]
+                        else:
+                            lst = [lst[0][0]]
+                        lists.append(lst)
+                        counts.append(len(lst) * mults[j])
+                    if by_transition or len(ready) == 1:
+                        i = int(rnd() * len(ready))
+                        j = ready[i]
+                        k = int(rnd() * counts[i])
+                        lst = lists[i]
+                    else:
+                        r = int(rnd() * sum(counts))
+                        for i, j in enumerate(ready):
+                            if r < counts[i]:
+                                break
+                            r -= counts[i]
+                        k = r
+                        lst = lists[i]
+                    cb = combos[j]
+                    if cb is None:
+                        b = lst[k]
+                    else:
+                        mu = mults[j]
+                        b = lst[k // mu] + cb[k % mu]
+                else:
+                    t = 0
+                    if not active:
+                        reason = "dead"
+                        break
+                    if fast:
+                        r = int(rnd() * total)
+                        for j in active:
+                            c = cnt[j]
+                            if r < c:
+                                break
+                            r -= c
+                        k = r
+                    else:
+                        cands = active
+                        if ngroups > 1 and len(active) > 1:
+                            best = min([prio[j] for j in active])
+                            cands = [j for j in active if prio[j] == best]
+                        if by_transition or len(cands) == 1:
+                            j = cands[int(rnd() * len(cands))]
+                            k = int(rnd() * cnt[j])
+                        else:
+                            r = int(rnd() * sum([cnt[j] for j in cands]))
+                            for j in cands:
+                                c = cnt[j]
+                                if r < c:
+                                    break
+                                r -= c
+                            k = r
+                    cb = combos[j]
+                    if cb is None:
+                        b = ent[j][k]
+                    else:
+                        mu = mults[j]
+                        b = ent[j][k // mu] + cb[k % mu]
+                m = comp[j].apply(m, b, t)
+                for a in affected[j]:
+                    lst = list(enums[a](m))
+                    old = cnt[a]
+                    c = len(lst) * mults[a]
+                    ent[a] = lst
+                    cnt[a] = c
+                    total += c - old
+                    if timed and lst:
+                        minrt[a] = min([rt for _, rt in lst]) if len(lst) > 1 else lst[0][1]
+                    if not old:
+                        if c:
+                            insort(active, a)
+                    elif not c:
+                        active.remove(a)
+                state = State(m, t)
+                be = BE(trs[j], b)
+                done += 1
+                if log is not None:
+                    log.append(LogEntry(first + done, t, be))
+                mons = triggers[j]
+                if mons:
+                    hit = None
+                    for mon in mons:
+                        if mon.step(net, be, state) and hit is None:
+                            hit = mon.name
+                    if hit is not None:
+                        reason, bp = "breakpoint", hit
+                        break
+            ok = True
+        finally:
+            tot[0] = total
+            self.state = state
+            self.steps = first + done
+            self._done = done
+            if be is not None:
+                self._last = be
+            self._pcache_marking = state.marking if ok else None
         return done, reason, bp
