@@ -82,6 +82,29 @@ __all__ = ["Simulator", "RunResult", "LogEntry", "SimulationError", "make_random
 
 _POLICIES = ("binding", "transition")
 _BACKENDS = ("auto", "compiled", "python", "reference")
+#: ``backend="auto"``: steps a simulator makes on the Python path before it builds the kernel
+AUTO_STEPS = 5000
+_CHUNK = 1 << 16  # steps per kernel call (Ctrl-C is seen between calls)
+
+
+def _sim_kernel() -> Any:
+    from . import sim_kernel
+
+    return sim_kernel
+
+
+def _sim_kernel_cached(net: Any) -> bool:
+    """Whether the kernel of *net* was built already (then "auto" uses it at once)."""
+    import sys
+
+    mod = sys.modules.get("cpn.sim_kernel")
+    if mod is None:
+        return False
+    try:
+        got = mod._CACHE.get(net)
+    except TypeError:
+        return False
+    return got is not None and not isinstance(got, Exception)
 
 
 class SimulationError(CPNError, RuntimeError):
@@ -241,7 +264,14 @@ class Simulator:
         self._pcache: tuple = ()
         self._pcache_marking: tuple | None = None
         self._switch_at = -1
+        self._offset = 0
+        self._py_steps = 0
         self._kernel: Any = None
+        self._kernel_failed: str | None = None
+        self._kstate: Any = None
+        self._stop_tr: Any = None
+        self._trace: Any = None
+        self._mt: Any = None  # the random state while the kernel holds it (see _rng_to_python)
         self.attach(*monitors)
 
     # -- monitors ---------------------------------------------------------
@@ -324,6 +354,7 @@ class Simulator:
         self._check_open()
         if be.transition is not self.net.transitions[be.transition.index]:
             raise NotEnabledError(f"binding element {be!r} belongs to another net")
+        self._rng_to_python()
         with random_source(self._rng):
             self.state = state = self.net.fire(self.state, be)
         self.steps += 1
@@ -375,9 +406,134 @@ class Simulator:
         return RunResult(done, self.steps, self.state.time, self.state, reason, bp)
 
     def _dispatch(self, steps: int | None, until: Any) -> tuple[int, str, str | None]:
-        if self.backend == "reference":
+        backend = self.backend
+        self._offset = 0
+        if backend != "compiled" and self._kernel is None:
+            self._rng_to_python()
+        if backend == "reference":
             return self._loop_reference(steps, until)
-        return self._loop_python(steps, until)
+        if backend == "python":
+            return self._loop_python(steps, until)
+        if self._kernel is None and not self._kernel_failed:
+            if backend == "compiled" or self._py_steps >= AUTO_STEPS or _sim_kernel_cached(self.net):
+                self._load_kernel()
+        if self._kernel is not None:
+            return self._loop_compiled(steps, until)
+        eligible = not self._kernel_failed and not self.net.is_timed
+        self._switch_at = AUTO_STEPS - self._py_steps if eligible else -1
+        try:
+            done, reason, bp = self._loop_python(steps, until)
+        finally:
+            self._switch_at = -1
+        self._py_steps += done
+        if reason != "switch":
+            return done, reason, bp
+        self._load_kernel()
+        self._offset = done
+        rest = None if steps is None else steps - done
+        if self._kernel is not None:
+            more, reason, bp = self._loop_compiled(rest, until)
+        else:
+            more, reason, bp = self._loop_python(rest, until)
+        return done + more, reason, bp
+
+    def _rng_to_python(self) -> None:
+        """Hand the random stream back from the kernel to :attr:`_rng` (before Python draws)."""
+        if self._mt is not None:
+            from . import sim_kernel
+
+            sim_kernel.set_rng(self._rng, *self._mt)
+            self._mt = None
+
+    def _load_kernel(self) -> None:
+        """The net's kernel (:mod:`cpn.sim_kernel`), or a note why there is none."""
+        from . import sim_kernel
+
+        try:
+            if not sim_kernel.available():
+                raise sim_kernel.NotSimulable("numba cannot be imported")
+            self._kernel = sim_kernel.kernel_net(self.net)
+        except sim_kernel.NotSimulable as e:
+            self._kernel_failed = str(e)
+            if self.backend == "compiled":
+                raise SimulationError(f"backend='compiled' cannot simulate net {self.net.name}: {e}") from None
+
+    @property
+    def engine(self) -> str:
+        """Which path ran the last steps: ``"compiled"``, ``"python"`` or ``"reference"``."""
+        if self.backend == "reference":
+            return "reference"
+        return "compiled" if self._kernel is not None and self.backend != "python" else "python"
+
+    # -- the compiled path ----------------------------------------------------
+    def _loop_compiled(self, steps: int | None, until: Any) -> tuple[int, str, str | None]:
+        sim_kernel = _sim_kernel()
+        net = self.net
+        state = self.state
+        if until is not None and state.time > until:
+            return 0, "until", None
+        ks = self._kstate
+        if ks is None:
+            ks = self._kstate = sim_kernel.KernelState(self._kernel, state.marking)
+        elif ks.marking is not state.marking:
+            ks.load(state.marking)
+        labels = self._kernel.labels
+        triggers = self._triggers
+        stop_tr = self._stop_tr
+        if stop_tr is None:
+            stop_tr = self._stop_tr = np.array([1 if m else 0 for m in triggers], dtype=np.uint8)
+        by_transition = self.policy == "transition"
+        log = self.log
+        first = self.steps
+        offset = self._offset
+        chunk = _CHUNK if steps is None else max(1, min(_CHUNK, steps))
+        trace = self._trace
+        if trace is None or len(trace) < chunk:
+            trace = self._trace = np.zeros(chunk, dtype=np.int64)
+        done = 0
+        reason, bp = "steps", None
+        be = None
+        if self._mt is None:
+            self._mt = sim_kernel.rng_arrays(self._rng)
+        mt, pos, _ = self._mt
+        kn = self._kernel
+        run_packed = sim_kernel._k().run_packed
+        S, so, kw, D, do = kn.S, kn.so, kn.kw, ks.D, ks.do
+        fast = kn.fast and not by_transition
+        try:
+            while steps is None or done < steps:
+                n = chunk if steps is None else min(chunk, steps - done)
+                d, status = run_packed(S, so, kw, D, do, mt, pos, n, by_transition, fast, stop_tr, trace)
+                if d:
+                    be = labels[trace[d - 1]]
+                    if log is not None:
+                        base = first + done + 1
+                        log.extend([LogEntry(base + i, 0, labels[u]) for i, u in enumerate(trace[:d].tolist())])
+                    done += d
+                    self._done = offset + done
+                    self.steps = first + done
+                if status == 1:
+                    reason = "dead"
+                    break
+                if status == 2:
+                    state = State(ks.sync(), 0)
+                    self.state = state
+                    hit = None
+                    for mon in triggers[be.transition.index]:
+                        if mon.step(net, be, state) and hit is None:
+                            hit = mon.name
+                    if hit is not None:
+                        reason, bp = "breakpoint", hit
+                        break
+        finally:
+            m = ks.sync()
+            if m is not self.state.marking:
+                self.state = State(m, 0)
+            self.steps = first + done
+            self._done = offset + done
+            if be is not None:
+                self._last = be
+        return done, reason, bp
 
     # -- the enabling cache ---------------------------------------------------
     # Per transition instance, the list of its enabled bindings in the current
@@ -558,7 +714,8 @@ class Simulator:
         timed = net.is_timed
         fast = not timed and not by_transition and ngroups == 1
         limit = -1 if steps is None else steps
-        self._done = done = 0
+        done = 0
+        self._done = self._offset
         state = self.state
         if until is not None and state.time > until:
             return 0, "until", None
@@ -693,7 +850,7 @@ class Simulator:
             tot[0] = total
             self.state = state
             self.steps = first + done
-            self._done = done
+            self._done = self._offset + done
             if be is not None:
                 self._last = be
             self._pcache_marking = state.marking if ok else None
