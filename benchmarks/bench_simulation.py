@@ -1,12 +1,16 @@
 """Simulation speed: steps per second (a script, not a test).
 
-    python benchmarks/bench_simulation.py [--steps 200000] [--n 5] [--profile]
+    python benchmarks/bench_simulation.py [--steps 200000] [--n 5] [--profile] [--backends reference auto]
 
 Runs the automatic simulator (uniform choice among enabled binding elements,
 no log, no monitors, then with a log, with two monitors, and CPN Tools' transition-first
 choice) on the coloured dining
 philosophers and on the timed and performance protocols, and prints steps per CPU second
-(process time, so that other load on the machine matters less).
+(process time, so that other load on the machine matters less) for each backend:
+``reference`` is the simulator before the dependency index (issue 11, part 4),
+``auto`` the default (the compiled kernel on the untimed philosophers, the Python
+path on the timed protocols), ``python`` the Python path alone.  Every backend makes
+the same choices for the same seed; the script checks that the final states agree.
 ``--profile`` prints the top of a cProfile of the philosophers run.
 """
 
@@ -53,9 +57,10 @@ def philosophers(n: int) -> cpn.Net:
     return cpn.Net(top)
 
 
-def measure(net: cpn.Net, steps: int, monitors: list | None = None, **kw: object) -> tuple[int, float]:
+def measure(net: cpn.Net, steps: int, monitors: list | None = None, **kw: object) -> tuple[int, float, object]:
     """Run *steps* steps; a dead marking restarts from the initial state (the
-    philosophers deadlock after a few dozen steps)."""
+    philosophers deadlock after a few dozen steps).  Returns the steps, the CPU
+    seconds and the final state."""
     sim = Simulator(net, seed=1, monitors=monitors or (), **kw)  # type: ignore[arg-type]
     done = 0
     t0 = time.process_time()
@@ -68,43 +73,54 @@ def measure(net: cpn.Net, steps: int, monitors: list | None = None, **kw: object
             break
     dt = time.process_time() - t0
     sim.finish()
-    return done, dt
+    return done, dt, sim.state
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=200_000)
     ap.add_argument("--n", type=int, default=5, help="number of philosophers")
+    ap.add_argument("--backends", nargs="+", default=["reference", "auto"],
+                    choices=["reference", "python", "compiled", "auto"])
     ap.add_argument("--profile", action="store_true")
     args = ap.parse_args(argv)
 
-    net = philosophers(args.n)
-    rows = []
-    n, dt = measure(net, args.steps)
-    rows.append((f"philosophers n={args.n}", n, dt))
-    n, dt = measure(net, args.steps, log=True)
-    rows.append((f"philosophers n={args.n}, log", n, dt))
-    n, dt = measure(net, args.steps, [MarkingSize("Eat"), CountTransitionOccurrences("Release")])
-    rows.append((f"philosophers n={args.n}, 2 monitors", n, dt))
-    n, dt = measure(net, args.steps, policy="transition")
-    rows.append((f"philosophers n={args.n}, policy=transition", n, dt))
-
     from models.classic import performance_protocol, timed_protocol
 
+    net = philosophers(args.n)
     tsteps = max(args.steps // 10, 1000)
     tp = timed_protocol.net()
-    n, dt = measure(tp, tsteps)
-    rows.append(("timed protocol (delays 25..75)", n, dt))
-    tp = timed_protocol.net(net_delay=(50, 50))
-    n, dt = measure(tp, tsteps)
-    rows.append(("timed protocol (fixed delay 50)", n, dt))
+    tp50 = timed_protocol.net(net_delay=(50, 50))
     pp = performance_protocol.net()
-    n, dt = measure(pp, tsteps, performance_protocol.monitors(pp))
-    rows.append(("performance protocol + monitors", n, dt))
-
-    print(f"{'model':42} {'steps':>9} {'seconds':>9} {'steps/s':>10}")
-    for name, n, dt in rows:
-        print(f"{name:42} {n:9d} {dt:9.3f} {n / dt:10.0f}")
+    cases = [
+        (f"philosophers n={args.n}", net, args.steps, None, {}),
+        (f"philosophers n={args.n}, log", net, args.steps, None, {"log": True}),
+        (f"philosophers n={args.n}, 2 monitors", net, args.steps,
+         lambda n: [MarkingSize("Eat"), CountTransitionOccurrences("Release")], {}),
+        (f"philosophers n={args.n}, policy=transition", net, args.steps, None, {"policy": "transition"}),
+        ("timed protocol (delays 25..75)", tp, tsteps, None, {}),
+        ("timed protocol (fixed delay 50)", tp50, tsteps, None, {}),
+        ("performance protocol + monitors", pp, tsteps, performance_protocol.monitors, {}),
+    ]
+    if "compiled" in args.backends or "auto" in args.backends:
+        measure(net, 10, backend="compiled")  # numba's load (or first compile) is not the figure
+    head = f"{'model':42} {'steps':>9}" + "".join(f" {b + ' st/s':>16}" for b in args.backends)
+    if len(args.backends) > 1:
+        head += f" {'speed-up':>9}"
+    print(head)
+    for name, the_net, steps, mons, kw in cases:
+        rates = []
+        states = []
+        n = 0
+        for b in args.backends:
+            n, dt, st = measure(the_net, steps, mons(the_net) if mons else None, backend=b, **kw)
+            rates.append(n / dt)
+            states.append(st)
+        same = all(s == states[0] for s in states)
+        line = f"{name:42} {n:9d}" + "".join(f" {r:16.0f}" for r in rates)
+        if len(rates) > 1:
+            line += f" {rates[-1] / rates[0]:8.1f}x"
+        print(line + ("" if same else "  (final states differ!)"))
 
     if args.profile:
         prof = cProfile.Profile()

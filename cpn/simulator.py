@@ -36,6 +36,33 @@ from a :class:`numpy.random.SeedSequence`; no global random state is used.
 The same seed (and the same net and monitors) gives the same run;
 :attr:`Simulator.seed` records the entropy used when none was given.
 
+**Backends.**  Three engines make the same choices -- the same seed gives the
+same run, step for step, and leaves the random stream in the same place:
+
+* ``"python"`` keeps, per transition instance, its enabled bindings in the
+  current marking and after a step re-enumerates only the transition
+  instances that read a place the step wrote (the dependency index of
+  :mod:`cpn.sim_index`, built once per net).  A free variable that neither the
+  guard nor an input arc uses (a random draw modelled as a free variable) is
+  counted, not listed: its values multiply the bindings of the input arcs.
+  Timed: each transition instance keeps its earliest ready time, so the clock
+  advances to the minimum over the enabled instances, not over every token.
+* ``"compiled"`` runs an untimed net with finite colour sets on its unfolding
+  in machine code (:mod:`cpn.sim_kernel`): per-counter dependencies, and the
+  tokens' dict order kept as insertion stamps, so that the *r*-th enabled
+  binding element is the Python path's *r*-th; CPython's MT19937 runs on the
+  state of the simulator's :class:`random.Random`.  A net it cannot run is
+  refused (timed, infinite colour sets, inscriptions that draw random numbers).
+* ``"reference"`` is the simulator as it was before them, kept for tests and
+  benchmarks.
+
+``"auto"`` (the default) takes the Python path, and switches to the compiled
+one after :data:`AUTO_STEPS` steps when the net can run there (at once when
+the net's kernel was built before): short runs do not pay for unfolding the
+net and loading numba.  While the kernel holds the random stream, a monitor
+that draws from :func:`current_random` does not change the run (on the other
+backends it would).
+
 **Monitors** (:mod:`cpn.monitors`) are observers: after each step the
 simulator calls those attached to the occurring transition instance, with
 the binding element and the new (immutable) state.  They cannot change the
