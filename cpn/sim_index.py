@@ -41,7 +41,8 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import weakref
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 from .compiler import compile_transition
 from .errors import CPNError

@@ -488,8 +488,8 @@ class Simulator:
     @property
     def engine(self) -> str:
         """Which path ran the last steps: ``"compiled"``, ``"python"`` or ``"reference"``."""
-        if self.backend == "reference":
-            return "reference"
+        if self.backend in ("reference", "compiled"):
+            return self.backend
         return "compiled" if self._kernel is not None and self.backend != "python" else "python"
 
     # -- the compiled path ----------------------------------------------------
