@@ -36,6 +36,33 @@ from a :class:`numpy.random.SeedSequence`; no global random state is used.
 The same seed (and the same net and monitors) gives the same run;
 :attr:`Simulator.seed` records the entropy used when none was given.
 
+**Backends.**  Three engines make the same choices -- the same seed gives the
+same run, step for step, and leaves the random stream in the same place:
+
+* ``"python"`` keeps, per transition instance, its enabled bindings in the
+  current marking and after a step re-enumerates only the transition
+  instances that read a place the step wrote (the dependency index of
+  :mod:`cpn.sim_index`, built once per net).  A free variable that neither the
+  guard nor an input arc uses (a random draw modelled as a free variable) is
+  counted, not listed: its values multiply the bindings of the input arcs.
+  Timed: each transition instance keeps its earliest ready time, so the clock
+  advances to the minimum over the enabled instances, not over every token.
+* ``"compiled"`` runs an untimed net with finite colour sets on its unfolding
+  in machine code (:mod:`cpn.sim_kernel`): per-counter dependencies, and the
+  tokens' dict order kept as insertion stamps, so that the *r*-th enabled
+  binding element is the Python path's *r*-th; CPython's MT19937 runs on the
+  state of the simulator's :class:`random.Random`.  A net it cannot run is
+  refused (timed, infinite colour sets, inscriptions that draw random numbers).
+* ``"reference"`` is the simulator as it was before them, kept for tests and
+  benchmarks.
+
+``"auto"`` (the default) takes the Python path, and switches to the compiled
+one after :data:`AUTO_STEPS` steps when the net can run there (at once when
+the net's kernel was built before): short runs do not pay for unfolding the
+net and loading numba.  While the kernel holds the random stream, a monitor
+that draws from :func:`current_random` does not change the run (on the other
+backends it would).
+
 **Monitors** (:mod:`cpn.monitors`) are observers: after each step the
 simulator calls those attached to the occurring transition instance, with
 the binding element and the new (immutable) state.  They cannot change the
@@ -64,6 +91,7 @@ from __future__ import annotations
 
 import contextlib
 import contextvars
+from bisect import insort as _insort
 import numbers
 import random
 from collections.abc import Iterable, Iterator
@@ -74,11 +102,36 @@ import numpy as np
 
 from .errors import CPNError, NotEnabledError
 from .net import Net
+from .sim_index import dependency_index
 from .state import BindingElement, State
 
 __all__ = ["Simulator", "RunResult", "LogEntry", "SimulationError", "make_random", "current_random", "random_source"]
 
 _POLICIES = ("binding", "transition")
+_BACKENDS = ("auto", "compiled", "python", "reference")
+#: ``backend="auto"``: steps a simulator makes on the Python path before it builds the kernel
+AUTO_STEPS = 5000
+_CHUNK = 1 << 16  # steps per kernel call (Ctrl-C is seen between calls)
+
+
+def _sim_kernel() -> Any:
+    from . import sim_kernel
+
+    return sim_kernel
+
+
+def _sim_kernel_cached(net: Any) -> bool:
+    """Whether the kernel of *net* was built already (then "auto" uses it at once)."""
+    import sys
+
+    mod = sys.modules.get("cpn.sim_kernel")
+    if mod is None:
+        return False
+    try:
+        got = mod._CACHE.get(net)
+    except TypeError:
+        return False
+    return got is not None and not isinstance(got, Exception)
 
 
 class SimulationError(CPNError, RuntimeError):
@@ -198,6 +251,10 @@ class Simulator:
         instances, then over their bindings).
     state:
         Start from this state instead of the initial state.
+    backend:
+        ``"auto"`` (the default), ``"compiled"``, ``"python"`` or
+        ``"reference"``; see *Backends* in the module docstring.  All four
+        make the same choices: the same seed gives the same run.
     """
 
     def __init__(
@@ -208,9 +265,13 @@ class Simulator:
         log: bool = False,
         policy: str = "binding",
         state: State | None = None,
+        backend: str = "auto",
     ) -> None:
         if policy not in _POLICIES:
             raise SimulationError(f"policy must be one of {_POLICIES}, got {policy!r}")
+        if backend not in _BACKENDS:
+            raise SimulationError(f"backend must be one of {_BACKENDS}, got {backend!r}")
+        self.backend = backend
         self.net = net
         self.policy = policy
         self._rng, self.seed = make_random(seed)
@@ -226,6 +287,18 @@ class Simulator:
         self._cache: list[list] = []
         self._cache_marking: tuple | None = None
         self._affected_cache: list[tuple[int, ...]] | None = None
+        self._index = dependency_index(net) if backend != "reference" else None
+        self._pcache: tuple = ()
+        self._pcache_marking: tuple | None = None
+        self._switch_at = -1
+        self._offset = 0
+        self._py_steps = 0
+        self._kernel: Any = None
+        self._kernel_failed: str | None = None
+        self._kstate: Any = None
+        self._stop_tr: Any = None
+        self._trace: Any = None
+        self._mt: Any = None  # the random state while the kernel holds it (see _rng_to_python)
         self.attach(*monitors)
 
     # -- monitors ---------------------------------------------------------
@@ -308,6 +381,7 @@ class Simulator:
         self._check_open()
         if be.transition is not self.net.transitions[be.transition.index]:
             raise NotEnabledError(f"binding element {be!r} belongs to another net")
+        self._rng_to_python()
         with random_source(self._rng):
             self.state = state = self.net.fire(self.state, be)
         self.steps += 1
@@ -351,12 +425,142 @@ class Simulator:
         self._check_open()
         try:
             with random_source(self._rng):
-                done, reason, bp = self._loop(steps, until)
+                done, reason, bp = self._dispatch(steps, until)
         except KeyboardInterrupt:
             done, reason, bp = self._done, "interrupted", None
         if finish:
             self.finish()
         return RunResult(done, self.steps, self.state.time, self.state, reason, bp)
+
+    def _dispatch(self, steps: int | None, until: Any) -> tuple[int, str, str | None]:
+        backend = self.backend
+        self._offset = 0
+        if backend != "compiled" and self._kernel is None:
+            self._rng_to_python()
+        if backend == "reference":
+            return self._loop_reference(steps, until)
+        if backend == "python":
+            return self._loop_python(steps, until)
+        if self._kernel is None and not self._kernel_failed:
+            if backend == "compiled" or self._py_steps >= AUTO_STEPS or _sim_kernel_cached(self.net):
+                self._load_kernel()
+        if self._kernel is not None:
+            return self._loop_compiled(steps, until)
+        eligible = not self._kernel_failed and not self.net.is_timed
+        self._switch_at = AUTO_STEPS - self._py_steps if eligible else -1
+        try:
+            done, reason, bp = self._loop_python(steps, until)
+        finally:
+            self._switch_at = -1
+        self._py_steps += done
+        if reason != "switch":
+            return done, reason, bp
+        self._load_kernel()
+        self._offset = done
+        rest = None if steps is None else steps - done
+        if self._kernel is not None:
+            more, reason, bp = self._loop_compiled(rest, until)
+        else:
+            more, reason, bp = self._loop_python(rest, until)
+        return done + more, reason, bp
+
+    def _rng_to_python(self) -> None:
+        """Hand the random stream back from the kernel to :attr:`_rng` (before Python draws)."""
+        if self._mt is not None:
+            from . import sim_kernel
+
+            sim_kernel.set_rng(self._rng, *self._mt)
+            self._mt = None
+
+    def _load_kernel(self) -> None:
+        """The net's kernel (:mod:`cpn.sim_kernel`), or a note why there is none."""
+        from . import sim_kernel
+
+        try:
+            if not sim_kernel.available():
+                raise sim_kernel.NotSimulable("numba cannot be imported")
+            self._kernel = sim_kernel.kernel_net(self.net)
+        except sim_kernel.NotSimulable as e:
+            self._kernel_failed = str(e)
+            if self.backend == "compiled":
+                raise SimulationError(f"backend='compiled' cannot simulate net {self.net.name}: {e}") from None
+
+    @property
+    def engine(self) -> str:
+        """Which path ran the last steps: ``"compiled"``, ``"python"`` or ``"reference"``."""
+        if self.backend in ("reference", "compiled"):
+            return self.backend
+        return "compiled" if self._kernel is not None and self.backend != "python" else "python"
+
+    # -- the compiled path ----------------------------------------------------
+    def _loop_compiled(self, steps: int | None, until: Any) -> tuple[int, str, str | None]:
+        sim_kernel = _sim_kernel()
+        net = self.net
+        state = self.state
+        if until is not None and state.time > until:
+            return 0, "until", None
+        ks = self._kstate
+        if ks is None:
+            ks = self._kstate = sim_kernel.KernelState(self._kernel, state.marking)
+        elif ks.marking is not state.marking:
+            ks.load(state.marking)
+        labels = self._kernel.labels
+        triggers = self._triggers
+        stop_tr = self._stop_tr
+        if stop_tr is None:
+            stop_tr = self._stop_tr = np.array([1 if m else 0 for m in triggers], dtype=np.uint8)
+        by_transition = self.policy == "transition"
+        log = self.log
+        first = self.steps
+        offset = self._offset
+        chunk = _CHUNK if steps is None else max(1, min(_CHUNK, steps))
+        trace = self._trace
+        if trace is None or len(trace) < chunk:
+            trace = self._trace = np.zeros(chunk, dtype=np.int64)
+        done = 0
+        reason, bp = "steps", None
+        be = None
+        if self._mt is None:
+            self._mt = sim_kernel.rng_arrays(self._rng)
+        mt, pos, _ = self._mt
+        kn = self._kernel
+        run_packed = sim_kernel._k().run_packed
+        S, so, kw, D, do = kn.S, kn.so, kn.kw, ks.D, ks.do
+        fast = kn.fast and not by_transition
+        try:
+            while steps is None or done < steps:
+                n = chunk if steps is None else min(chunk, steps - done)
+                d, status = run_packed(S, so, kw, D, do, mt, pos, n, by_transition, fast, stop_tr, trace)
+                if d:
+                    be = labels[trace[d - 1]]
+                    if log is not None:
+                        base = first + done + 1
+                        log.extend([LogEntry(base + i, 0, labels[u]) for i, u in enumerate(trace[:d].tolist())])
+                    done += d
+                    self._done = offset + done
+                    self.steps = first + done
+                if status == 1:
+                    reason = "dead"
+                    break
+                if status == 2:
+                    state = State(ks.sync(), 0)
+                    self.state = state
+                    hit = None
+                    for mon in triggers[be.transition.index]:
+                        if mon.step(net, be, state) and hit is None:
+                            hit = mon.name
+                    if hit is not None:
+                        reason, bp = "breakpoint", hit
+                        break
+        finally:
+            m = ks.sync()
+            if m is not self.state.marking:
+                self.state = State(m, 0)
+            self.steps = first + done
+            self._done = offset + done
+            if be is not None:
+                self._last = be
+        return done, reason, bp
 
     # -- the enabling cache ---------------------------------------------------
     # Per transition instance, the list of its enabled bindings in the current
@@ -374,7 +578,9 @@ class Simulator:
         trs = self.net.transitions
         return [tuple(u.index for u in trs if u.reads & t.writes) for t in trs]
 
-    def _loop(self, steps: int | None, until: Any) -> tuple[int, str, str | None]:
+    def _loop_reference(self, steps: int | None, until: Any) -> tuple[int, str, str | None]:
+        """The simulator before the dependency index (``backend="reference"``): kept as
+        the reference the faster paths are tested against, and for the benchmark."""
         net = self.net
         comp = net._compiled
         trs = net.transitions
@@ -487,4 +693,192 @@ class Simulator:
             if be is not None:
                 self._last = be
             self._cache_marking = state.marking if ok else None
+        return done, reason, bp
+
+    # -- the Python path on the dependency index --------------------------------
+    # Per transition instance, the prefixes of its enabled bindings in the current
+    # marking (timed: ``(prefix, ready time)`` pairs), each standing for ``mult``
+    # bindings (:mod:`cpn.sim_index`), their count, and (timed) their earliest
+    # ready time; ``active`` lists, in index order, the transition instances with
+    # an enabled binding.  After a step of j only ``affected[j]`` are enumerated
+    # again.  The choices are those of :meth:`_loop_reference`: the same random
+    # numbers pick the same binding elements.
+    def _prefresh(self, marking: tuple) -> tuple:
+        ix = self._index
+        timed = self.net.is_timed
+        ent: list[list] = []
+        cnt: list[int] = []
+        minrt: list[Any] = []
+        active: list[int] = []
+        for j, plan in enumerate(ix.plans):
+            lst = list(plan.enum(marking))
+            ent.append(lst)
+            cnt.append(len(lst) * plan.mult)
+            if timed:
+                minrt.append(min(rt for _, rt in lst) if lst else None)
+            if lst:
+                active.append(j)
+        pc = (ent, cnt, minrt, active, [sum(cnt)])
+        self._pcache, self._pcache_marking = pc, marking
+        return pc
+
+    def _loop_python(self, steps: int | None, until: Any) -> tuple[int, str, str | None]:
+        net = self.net
+        ix = self._index
+        comp = net._compiled
+        trs = net.transitions
+        plans = ix.plans
+        enums = [pl.enum for pl in plans]
+        mults = [pl.mult for pl in plans]
+        combos = [None if not pl.extra else pl.combos for pl in plans]
+        prio = ix.priority
+        affected = ix.affected
+        ngroups = len(ix.groups)
+        rnd = self._rng.random
+        triggers = self._triggers
+        log = self.log
+        by_transition = self.policy == "transition"
+        timed = net.is_timed
+        fast = not timed and not by_transition and ngroups == 1
+        limit = -1 if steps is None else steps
+        done = 0
+        self._done = self._offset
+        state = self.state
+        if until is not None and state.time > until:
+            return 0, "until", None
+        m = state.marking
+        pc = self._pcache if self._pcache_marking is m else self._prefresh(m)
+        ent, cnt, minrt, active, tot = pc
+        total = tot[0]
+        reason, bp = "steps", None
+        BE = BindingElement
+        first = self.steps
+        be = None
+        ok = False
+        switch = self._switch_at
+        insort = _insort
+        try:
+            while done != limit:
+                if done == switch:
+                    reason = "switch"
+                    break
+                if timed:
+                    now = state.time
+                    if not active:
+                        reason = "dead"
+                        break
+                    t = min([minrt[j] for j in active])
+                    if t < now:
+                        t = now
+                    if until is not None and t > until:
+                        if until > now:
+                            state = state.replace(time=until)
+                        reason = "until"
+                        break
+                    ready = [j for j in active if minrt[j] <= t]
+                    if ngroups > 1 and len(ready) > 1:
+                        best = min([prio[j] for j in ready])
+                        ready = [j for j in ready if prio[j] == best]
+                    lists = []
+                    counts = []
+                    for j in ready:
+                        lst = ent[j]
+                        if len(lst) > 1:
+                            lst = [b for b, rt in lst if rt <= t]
+                        else:
+                            lst = [lst[0][0]]
+                        lists.append(lst)
+                        counts.append(len(lst) * mults[j])
+                    if by_transition or len(ready) == 1:
+                        i = int(rnd() * len(ready))
+                        j = ready[i]
+                        k = int(rnd() * counts[i])
+                        lst = lists[i]
+                    else:
+                        r = int(rnd() * sum(counts))
+                        for i, j in enumerate(ready):
+                            if r < counts[i]:
+                                break
+                            r -= counts[i]
+                        k = r
+                        lst = lists[i]
+                    cb = combos[j]
+                    if cb is None:
+                        b = lst[k]
+                    else:
+                        mu = mults[j]
+                        b = lst[k // mu] + cb[k % mu]
+                else:
+                    t = 0
+                    if not active:
+                        reason = "dead"
+                        break
+                    if fast:
+                        r = int(rnd() * total)
+                        for j in active:
+                            c = cnt[j]
+                            if r < c:
+                                break
+                            r -= c
+                        k = r
+                    else:
+                        cands = active
+                        if ngroups > 1 and len(active) > 1:
+                            best = min([prio[j] for j in active])
+                            cands = [j for j in active if prio[j] == best]
+                        if by_transition or len(cands) == 1:
+                            j = cands[int(rnd() * len(cands))]
+                            k = int(rnd() * cnt[j])
+                        else:
+                            r = int(rnd() * sum([cnt[j] for j in cands]))
+                            for j in cands:
+                                c = cnt[j]
+                                if r < c:
+                                    break
+                                r -= c
+                            k = r
+                    cb = combos[j]
+                    if cb is None:
+                        b = ent[j][k]
+                    else:
+                        mu = mults[j]
+                        b = ent[j][k // mu] + cb[k % mu]
+                m = comp[j].apply(m, b, t)
+                for a in affected[j]:
+                    lst = list(enums[a](m))
+                    old = cnt[a]
+                    c = len(lst) * mults[a]
+                    ent[a] = lst
+                    cnt[a] = c
+                    total += c - old
+                    if timed and lst:
+                        minrt[a] = min([rt for _, rt in lst]) if len(lst) > 1 else lst[0][1]
+                    if not old:
+                        if c:
+                            insort(active, a)
+                    elif not c:
+                        active.remove(a)
+                state = State(m, t)
+                be = BE(trs[j], b)
+                done += 1
+                if log is not None:
+                    log.append(LogEntry(first + done, t, be))
+                mons = triggers[j]
+                if mons:
+                    hit = None
+                    for mon in mons:
+                        if mon.step(net, be, state) and hit is None:
+                            hit = mon.name
+                    if hit is not None:
+                        reason, bp = "breakpoint", hit
+                        break
+            ok = True
+        finally:
+            tot[0] = total
+            self.state = state
+            self.steps = first + done
+            self._done = self._offset + done
+            if be is not None:
+                self._last = be
+            self._pcache_marking = state.marking if ok else None
         return done, reason, bp
