@@ -132,9 +132,9 @@ class KernelNet:
     """A net's unfolding with the simulator's index, sequences and keys (see the module docstring)."""
 
     def __init__(self, net: Any) -> None:
-        from .simulator import random_source
+        from .randomness import random_source
         from .unfold import NotUnfoldable, unfold
-        from .compiler import _code_out
+        from .runtime import code_out as _code_out
 
         if net.is_timed:
             raise NotSimulable(f"net {net.name} is timed")

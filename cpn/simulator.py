@@ -89,17 +89,16 @@ True
 
 from __future__ import annotations
 
-import contextlib
-import contextvars
 from bisect import insort as _insort
 import numbers
 import random
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any, NamedTuple
 
 import numpy as np
 
+from .randomness import current_random, random_source
 from .errors import CPNError, NotEnabledError
 from .net import Net
 from .sim_index import dependency_index
@@ -171,37 +170,6 @@ class RunResult:
         why = {"steps": "step limit reached", "until": "time limit reached", "dead": "dead marking",
                "breakpoint": f"breakpoint {self.breakpoint}", "interrupted": "INTERRUPTED (partial result)"}
         return f"{self.steps} steps (total {self.total_steps}), model time {self.time}: {why.get(self.reason, self.reason)}"
-
-
-_RANDOM: contextvars.ContextVar = contextvars.ContextVar("cpn_random_source", default=None)
-
-
-def current_random() -> random.Random | None:
-    """The random source of the simulation whose step is being computed, or
-    ``None`` (e.g. while a state space is explored).
-
-    For inscriptions that draw random numbers (CPN ML's ``discrete``,
-    ``exponential``, ``CS.ran()`` in models read by :mod:`cpn.cpntools`):
-    they draw from the running simulator's seeded source, so a seed
-    reproduces the run.
-
-    >>> current_random() is None
-    True
-    >>> with random_source(random.Random(1)) as r:
-    ...     current_random() is r
-    True
-    """
-    return _RANDOM.get()
-
-
-@contextlib.contextmanager
-def random_source(rng: random.Random) -> Iterator[random.Random]:
-    """Make *rng* the :func:`current_random` source inside the ``with`` block."""
-    token = _RANDOM.set(rng)
-    try:
-        yield rng
-    finally:
-        _RANDOM.reset(token)
 
 
 def make_random(seed: int | np.random.SeedSequence | None) -> tuple[random.Random, int | None]:

@@ -189,7 +189,7 @@ def arc_value(v: Any, cs: ColourSet) -> Any:
 
 
 def _rng() -> Any:
-    from ..simulator import current_random
+    from ..randomness import current_random
 
     r = current_random()
     if r is None:

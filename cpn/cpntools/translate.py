@@ -760,9 +760,9 @@ class MLEnv:
         except runtime.RandomDraw:
             import random
 
-            from .. import simulator
+            from .. import randomness
 
-            with simulator.random_source(random.Random(0)):
+            with randomness.random_source(random.Random(0)):
                 return fn(*args)
         except CPNError as e:
             raise MLError(f"evaluating it failed: {e}", text=text, pos=getattr(node, "pos", None)) from None
