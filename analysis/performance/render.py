@@ -19,7 +19,7 @@ import os
 from typing import Any
 
 from ..files import write_atomic
-from .replications import PerformanceReport
+from .replications import PerformanceError, PerformanceReport
 
 __all__ = ["render_text", "render_csv", "render_json", "render_html", "write_report", "plot_monitors", "FORMATS"]
 
@@ -168,7 +168,7 @@ def write_report(report: PerformanceReport, path: str | os.PathLike) -> str:
     ext = os.path.splitext(os.fspath(path))[1].lower()
     fmt = FORMATS.get(ext)
     if fmt is None:
-        raise ValueError(f"report path {os.fspath(path)!r}: unknown extension {ext!r}; use one of {sorted(FORMATS)}")
+        raise PerformanceError(f"report path {os.fspath(path)!r}: unknown extension {ext!r}; use one of {sorted(FORMATS)}")
     write_atomic(path, _RENDER[fmt](report))
     return fmt
 

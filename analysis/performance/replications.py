@@ -27,9 +27,11 @@ import numpy as np
 
 import cpn
 from cpn.monitors import STATISTICS, TIMED_STATISTICS
+from cpn.errors import CPNError
 from cpn.simulator import RunResult, Simulator
 
 __all__ = [
+    "PerformanceError",
     "t_quantile",
     "t_cdf",
     "confidence_interval",
@@ -41,6 +43,11 @@ __all__ = [
     "performance_report",
     "LEVELS",
 ]
+
+
+class PerformanceError(CPNError, ValueError):
+    """Bad arguments to a performance analysis (replications, quantiles, report paths)."""
+
 
 #: The confidence levels of the performance report.
 LEVELS = (0.90, 0.95, 0.99)
@@ -103,9 +110,9 @@ def t_quantile(p: float, df: float) -> float:
     (6.3138, 4.0321)
     """
     if not 0.0 < p < 1.0:
-        raise ValueError(f"t_quantile: p must be in (0, 1), got {p!r}")
+        raise PerformanceError(f"t_quantile: p must be in (0, 1), got {p!r}")
     if not df > 0:
-        raise ValueError(f"t_quantile: degrees of freedom must be positive, got {df!r}")
+        raise PerformanceError(f"t_quantile: degrees of freedom must be positive, got {df!r}")
     if p == 0.5:
         return 0.0
     if p < 0.5:
@@ -239,9 +246,9 @@ def replicate(
     current run and marks the result ``partial``.
     """
     if not isinstance(n, int) or n < 1:
-        raise ValueError(f"replicate: n must be a positive int, got {n!r}")
+        raise PerformanceError(f"replicate: n must be a positive int, got {n!r}")
     if steps is None and until is None and monitors is None:
-        raise ValueError("replicate: give steps, until or monitors with a breakpoint, or the runs may not end")
+        raise PerformanceError("replicate: give steps, until or monitors with a breakpoint, or the runs may not end")
     ss = np.random.SeedSequence(seed)
     children = ss.spawn(n)
     net = model if isinstance(model, cpn.Net) else None

@@ -33,16 +33,16 @@ configuration (``cpn.Net(properties=...)``), which ``cpn report`` checks.
 
 from __future__ import annotations
 
-from typing import Mapping, Optional
+from typing import Mapping
 
 import cpn
 
-from .config import CARD, COSIM, EARLY, HP6, LOOKAHEAD, FAULTS, LOSSY, PRESETS, TIMED, VERIFY, Config
+from .config import CARD, COSIM, EARLY, HP6, LOOKAHEAD, FAULTS, LOSSY, PRESETS, TIMED, VERIFY, Config, ConfigError
 from .context import RobotContext
 from .top import MODULES, build
 
 __all__ = ["net", "timed_net", "make_config", "Config", "VERIFY", "LOSSY", "EARLY", "TIMED", "CARD", "COSIM", "HP6", "LOOKAHEAD", "FAULTS",
-           "PRESETS", "MODULES", "RobotContext", "build"]
+           "PRESETS", "MODULES", "RobotContext", "build", "ConfigError"]
 
 
 class _Unset:
@@ -55,12 +55,12 @@ class _Unset:
 UNSET: object = _Unset()
 
 
-def make_config(fault: Optional[str] = None, timed: bool = False, buffer_size: Optional[int] = None,
-                max_losses: "Optional[int] | object" = UNSET, latency_us: Optional[int] = None,
-                estop: Optional[bool] = None, following_error: Optional[bool] = None,
-                step_mm: Optional[float] = None, early_timeout: Optional[bool] = None,
-                retransmits: Optional[int] = None, config: Optional[Config] = None,
-                preset: Optional[str] = None) -> Config:
+def make_config(fault: str | None = None, timed: bool = False, buffer_size: int | None = None,
+                max_losses: "int | None | object" = UNSET, latency_us: int | None = None,
+                estop: bool | None = None, following_error: bool | None = None,
+                step_mm: float | None = None, early_timeout: bool | None = None,
+                retransmits: int | None = None, config: Config | None = None,
+                preset: str | None = None) -> Config:
     """The preset (``config``, else :data:`VERIFY` / :data:`TIMED`) with the given overrides.
 
     ``max_losses=None`` (or the string ``"none"``) means any number of losses;
@@ -78,7 +78,7 @@ def make_config(fault: Optional[str] = None, timed: bool = False, buffer_size: O
         max_losses = None
     if preset is not None and config is None:
         if preset not in PRESETS:
-            raise ValueError(f"preset={preset!r}: expected one of {sorted(PRESETS)}")
+            raise ConfigError(f"preset={preset!r}: expected one of {sorted(PRESETS)}")
         config = PRESETS[preset]
     base = config if config is not None else (TIMED if timed else VERIFY)
     changes = {k: v for k, v in dict(fault=fault, buffer_size=buffer_size,
@@ -95,12 +95,12 @@ def make_config(fault: Optional[str] = None, timed: bool = False, buffer_size: O
     return base.replace(**changes)
 
 
-def net(fault: Optional[str] = None, timed: bool = False, buffer_size: Optional[int] = None,
-        max_losses: "Optional[int] | object" = UNSET, latency_us: Optional[int] = None,
-        estop: Optional[bool] = None, following_error: Optional[bool] = None,
-        step_mm: Optional[float] = None, early_timeout: Optional[bool] = None,
-        retransmits: Optional[int] = None, config: Optional[Config] = None,
-        preset: Optional[str] = None, modules: Optional[Mapping[str, object]] = None) -> cpn.Net:
+def net(fault: str | None = None, timed: bool = False, buffer_size: int | None = None,
+        max_losses: "int | None | object" = UNSET, latency_us: int | None = None,
+        estop: bool | None = None, following_error: bool | None = None,
+        step_mm: float | None = None, early_timeout: bool | None = None,
+        retransmits: int | None = None, config: Config | None = None,
+        preset: str | None = None, modules: Mapping[str, object] | None = None) -> cpn.Net:
     """The controller net (defaults: the verification configuration).
 
     ``fault`` is ``None`` or one of ``"lost_ack"``, ``"no_safety"``,
@@ -121,6 +121,6 @@ def net(fault: Optional[str] = None, timed: bool = False, buffer_size: Optional[
     return cpn.Net(top, name="RobotController", properties=None if cfg.timed else properties(cfg, ctx))
 
 
-def timed_net(latency_us: Optional[int] = None, **kw: object) -> cpn.Net:
+def timed_net(latency_us: int | None = None, **kw: object) -> cpn.Net:
     """The timed configuration (:data:`TIMED`), times in microseconds."""
     return net(timed=True, latency_us=latency_us, **kw)  # type: ignore[arg-type]

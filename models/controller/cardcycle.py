@@ -69,8 +69,6 @@ Home Complete BOOL    I/O        the axes are homed (an E-stop drops it)
 
 from __future__ import annotations
 
-import math
-from typing import Optional
 
 import cpn
 from cpn import colours, ms, var
@@ -119,7 +117,7 @@ def axis_state(q: float) -> tuple[float, ...]:
     return (c, 0.0, c, c, 0.0, 0.0, 0.0)
 
 
-def servo_axis(ax: tuple[float, ...], cmd: Optional[float], dt: float, closed: bool,
+def servo_axis(ax: tuple[float, ...], cmd: float | None, dt: float, closed: bool,
                plant: dict, gains: dict) -> tuple[tuple[float, ...], bool]:
     """One servo interrupt of one axis (``robot.pmac.motor.Motor.update``); ``(new state, fatal FE)``.
 
@@ -181,7 +179,7 @@ def module(config: Config, ctx: RobotContext) -> cpn.Module:
         or (PLANT,) * len(config.home_q)
     gains = {**GAINS, **dict(config.gains)}
 
-    def step(ax: tuple, targets: Optional[tuple], closed: bool) -> tuple[tuple, str]:
+    def step(ax: tuple, targets: tuple | None, closed: bool) -> tuple[tuple, str]:
         out, cause = [], ""
         for j, x in enumerate(ax):
             new, fatal = servo_axis(x, None if targets is None else targets[j], dt, closed, plants[j], gains)

@@ -68,8 +68,16 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
-__all__ = ["Config", "POINTS", "HOME_Q", "VERIFY_SCRIPT", "EARLY_SCRIPT", "TIMED_SCRIPT", "VERIFY", "LOSSY", "EARLY", "TIMED", "FAULTS",
+from cpn.errors import CPNError
+
+__all__ = [
+    "ConfigError","Config", "POINTS", "HOME_Q", "VERIFY_SCRIPT", "EARLY_SCRIPT", "TIMED_SCRIPT", "VERIFY", "LOSSY", "EARLY", "TIMED", "FAULTS",
            "KINDS", "PRESETS", "CARD", "COSIM", "HP6", "LOOKAHEAD", "SYSTEM_KINDS", "MOTION_KINDS", "MODES", "MODE_ALLOWS", "PARAMETERS", "allowed"]
+
+
+class ConfigError(CPNError, ValueError):
+    """A controller configuration (:class:`Config`, a preset, a module list) that is not one the model has."""
+
 
 #: Command kinds understood by the HMI.
 KINDS = ("param", "line", "arc", "joint", "jog", "teach", "replay", "grip",
@@ -240,27 +248,27 @@ class Config:
 
     def __post_init__(self) -> None:
         if self.fault not in FAULTS:
-            raise ValueError(f"Config(fault={self.fault!r}): expected one of {FAULTS}")
+            raise ConfigError(f"Config(fault={self.fault!r}): expected one of {FAULTS}")
         if not isinstance(self.buffer_size, int) or self.buffer_size < 1:
-            raise ValueError(f"Config(buffer_size={self.buffer_size!r}): expected an int >= 1")
+            raise ConfigError(f"Config(buffer_size={self.buffer_size!r}): expected an int >= 1")
         if self.max_losses is not None and (not isinstance(self.max_losses, int) or self.max_losses < 0):
-            raise ValueError(f"Config(max_losses={self.max_losses!r}): expected None or an int >= 0")
+            raise ConfigError(f"Config(max_losses={self.max_losses!r}): expected None or an int >= 0")
         if not isinstance(self.retransmits, int) or self.retransmits < 0:
-            raise ValueError(f"Config(retransmits={self.retransmits!r}): expected an int >= 0")
+            raise ConfigError(f"Config(retransmits={self.retransmits!r}): expected an int >= 0")
         for kind, arg in self.script:
             if kind not in KINDS:
-                raise ValueError(f"Config(script): unknown command kind {kind!r}; expected one of {KINDS}")
+                raise ConfigError(f"Config(script): unknown command kind {kind!r}; expected one of {KINDS}")
             if not isinstance(arg, tuple):
-                raise ValueError(f"Config(script): argument of {kind!r} must be a tuple, got {arg!r}")
+                raise ConfigError(f"Config(script): argument of {kind!r} must be a tuple, got {arg!r}")
         if self.arm not in ("scara", "hp6"):
-            raise ValueError(f"Config(arm={self.arm!r}): expected 'scara' or 'hp6'")
+            raise ConfigError(f"Config(arm={self.arm!r}): expected 'scara' or 'hp6'")
         if self.estop_at_us is not None and (not self.timed or self.shared_faults or self.estop_at_us < 0):
-            raise ValueError(f"Config(estop_at_us={self.estop_at_us!r}): expected a time >= 0 in a timed net "
+            raise ConfigError(f"Config(estop_at_us={self.estop_at_us!r}): expected a time >= 0 in a timed net "
                              "without shared_faults")
         if self.card_cycle and not self.timed:
-            raise ValueError("Config(card_cycle=True) needs timed=True: the card's interrupts are timed")
+            raise ConfigError("Config(card_cycle=True) needs timed=True: the card's interrupts are timed")
         if self.step_mm <= 0:
-            raise ValueError(f"Config(step_mm={self.step_mm!r}): expected > 0")
+            raise ConfigError(f"Config(step_mm={self.step_mm!r}): expected > 0")
 
     def replace(self, **changes: object) -> "Config":
         """A copy with ``changes`` (``dataclasses.replace``)."""

@@ -32,7 +32,6 @@ from __future__ import annotations
 
 import functools
 import math
-from typing import Optional
 
 import numpy as np
 
@@ -84,6 +83,7 @@ class RobotContext:
         self.check_plan = functools.lru_cache(maxsize=None)(self._check_plan)
         self.pmac_line = functools.lru_cache(maxsize=None)(self._pmac_line)
         self.parse_line = functools.lru_cache(maxsize=None)(self._parse_line)
+        self._tm = functools.lru_cache(maxsize=None)(self._tm_uncached)
 
     def teach_files(self) -> "object":
         """The teach files of this net (:class:`.teach.TeachFiles`: a temporary directory)."""
@@ -132,7 +132,7 @@ class RobotContext:
 
     # -- kinematics analysis ------------------------------------------------
     def _ik_point(self, i: int, q_near: tuple[float, ...],
-                  settings: tuple[float, ...] = NO_SETTINGS) -> Optional[tuple[float, ...]]:
+                  settings: tuple[float, ...] = NO_SETTINGS) -> tuple[float, ...] | None:
         """IK of taught point ``i`` nearest ``q_near``; ``None`` if out of reach.
 
         ``settings`` (planning settings) give the tool length and the user frame.
@@ -149,7 +149,7 @@ class RobotContext:
     # -- trajectory planning and interpolation --------------------------------
     def _plan(self, kind: str, q_from: tuple[float, ...], arg: tuple[int, ...],
               qlist: tuple[tuple[float, ...], ...],
-              settings: tuple[float, ...] = NO_SETTINGS) -> Optional[tuple[Segment, ...]]:
+              settings: tuple[float, ...] = NO_SETTINGS) -> tuple[Segment, ...] | None:
         """The segments of a move, or ``None`` when a node has no IK solution.
 
         ``settings`` are the host's validated planning settings ``(vmax, amax,
@@ -251,8 +251,8 @@ class RobotContext:
             out.append((round(float(lo), 6) + 0.0, round(float(hi), 6) + 0.0))
         return tuple(out)
 
-    def _check(self, q: tuple[float, ...], limits: Optional[tuple[tuple[float, float], ...]] = None,
-               tool: float = 0.0) -> Optional[str]:
+    def _check(self, q: tuple[float, ...], limits: tuple[tuple[float, float], ...] | None = None,
+               tool: float = 0.0) -> str | None:
         """Why joint pose ``q`` is unsafe (joint limits, soft limits, workspace), or ``None``.
 
         ``limits`` are the soft limits the operator set (token units), within
@@ -276,9 +276,9 @@ class RobotContext:
             return f"workspace: z = {z:.1f} mm below the table at {self.config.z_min:.1f} mm"
         return None
 
-    def _check_plan(self, segments: Optional[tuple[Segment, ...]],
-                    limits: Optional[tuple[tuple[float, float], ...]] = None,
-                    tool: float = 0.0) -> Optional[str]:
+    def _check_plan(self, segments: tuple[Segment, ...] | None,
+                    limits: tuple[tuple[float, float], ...] | None = None,
+                    tool: float = 0.0) -> str | None:
         """The first reason a plan is unsafe, or ``None``; a plan of ``None`` is unreachable."""
         if segments is None:
             return "workspace: a node of the path has no inverse kinematics solution"
@@ -289,7 +289,7 @@ class RobotContext:
         return None
 
     # -- PMAC motion program text ---------------------------------------------
-    def _pmac_line(self, q: tuple[float, ...], dt_us: Optional[int] = None) -> str:
+    def _pmac_line(self, q: tuple[float, ...], dt_us: int | None = None) -> str:
         """A motion-program move line ``[TMt]X..Y..Z..A..`` (one axis word per joint, TM in ms).
 
         Fixed-point numbers only (axes to 0.01, ``TM`` to 1 us): the card's
@@ -302,7 +302,7 @@ class RobotContext:
         tm = "" if dt_us is None else "TM" + _fixed(dt_us / 1000, 3)
         return tm + "".join(f"{a}{_fixed(v, 2)}" for a, v in zip(AXES, q))
 
-    def goal_plan(self, goal: tuple) -> Optional[tuple[Segment, ...]]:
+    def goal_plan(self, goal: tuple) -> tuple[Segment, ...] | None:
         """The plan of ``goal = (cid, kind, q_from, arg, qlist, settings)``."""
         return self.plan(*goal[1:])
 
@@ -319,8 +319,7 @@ class RobotContext:
         """The ``TM`` move time of a line, microseconds (0 without ``TM``)."""
         return self._tm(line)
 
-    @functools.lru_cache(maxsize=None)
-    def _tm(self, line: str) -> int:
+    def _tm_uncached(self, line: str) -> int:
         statements, _ = parse_program_line(line, 0)
         for s in statements:
             if s.op == "TM":

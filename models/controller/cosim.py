@@ -49,7 +49,6 @@ from __future__ import annotations
 
 import copy
 import functools
-from typing import Optional
 
 from robot.pmac import Card, PComm32
 

@@ -49,7 +49,7 @@ import os
 import subprocess
 import sys
 from dataclasses import dataclass, field
-from typing import Any, Optional, Sequence
+from typing import Any, Sequence
 
 import numpy as np
 
@@ -275,7 +275,7 @@ class CycleResult:
 
     command: list[str]
     measures: dict[str, tuple[float, float]]     # name -> (mean, 95 % half width)
-    report_path: Optional[str]
+    report_path: str | None
 
     def text(self) -> str:
         rows = ["$ " + " ".join(self.command[2:] if self.command[:2] == [sys.executable, "-m"] else self.command)]
@@ -286,8 +286,8 @@ class CycleResult:
         return "\n".join(rows)
 
 
-def cycle(replications: int = 20, seed: int = 1, latency_us: Optional[int] = None,
-          outdir: Optional[str] = None) -> CycleResult:
+def cycle(replications: int = 20, seed: int = 1, latency_us: int | None = None,
+          outdir: str | None = None) -> CycleResult:
     """Run ``cpn simulate models.controller:timed_net --replications N`` and read its report."""
     import json
     import tempfile
@@ -382,7 +382,7 @@ def calibration(pairs: int = 80, noise_std: float = 0.01, seed: int = 0) -> Cali
 EXPERIMENTS = {"accelerations": accelerations, "line_arc": line_arc, "cycle": cycle, "calibration": calibration}
 
 
-def main(argv: Optional[Sequence[str]] = None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
     """``python -m models.controller.experiments NAME [OUTDIR]``."""
     args = list(sys.argv[1:] if argv is None else argv)
     if not args or args[0] not in EXPERIMENTS:

@@ -30,7 +30,6 @@ Result   RESULT  Out        ``(cid, "unreachable: ...")``
 
 from __future__ import annotations
 
-from typing import Optional
 
 import cpn
 from cpn import var
@@ -46,7 +45,7 @@ _CARTESIAN = ("line", "arc", "joint", "polyline")
 
 
 def targets(ctx: RobotContext, kind: str, arg: tuple[int, ...], q: tuple[float, ...],
-            ps: tuple[float, ...] = ()) -> Optional[tuple]:
+            ps: tuple[float, ...] = ()) -> tuple | None:
     """IK of every taught point a move names (``None`` if one is out of reach); ``ps``: planning settings."""
     sols = []
     near = q

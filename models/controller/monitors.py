@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Iterable, NamedTuple, Optional, Sequence
+from typing import Any, Iterable, NamedTuple, Sequence
 
 import numpy as np
 
@@ -202,7 +202,7 @@ class Measures:
         return float(np.mean(self.round_trips)) if self.round_trips else math.nan
 
 
-def simulate(net: Optional[cpn.Net] = None, seed: int = 1, latency_us: Optional[int] = None,
+def simulate(net: cpn.Net | None = None, seed: int = 1, latency_us: int | None = None,
              max_steps: int = 1_000_000) -> list:
     """Simulate the timed net to its end; the log (list of ``LogEntry``)."""
     if net is None:
@@ -274,8 +274,8 @@ def measures(log: Iterable[Any], joint_period_us: int = 8_000) -> Measures:
                     area / end if end else 0.0, lmax, end)
 
 
-def replicate(replications: int = 5, seed: int = 1, latency_us: Optional[int] = None,
-              net: Optional[cpn.Net] = None) -> list[Measures]:
+def replicate(replications: int = 5, seed: int = 1, latency_us: int | None = None,
+              net: cpn.Net | None = None) -> list[Measures]:
     """:func:`measures` of ``replications`` runs with seeds spawned from ``seed``."""
     if net is None:
         from . import net as make_net

@@ -94,7 +94,6 @@ from __future__ import annotations
 import functools
 import math
 import re
-from typing import Optional
 
 import numpy as np
 
@@ -144,7 +143,7 @@ class CardCheck:
             self._arms[tool] = self.arm.replace(tool=transl(0.0, 0.0, float(tool)))
         return self._arms[tool]
 
-    def _violation(self, q: tuple[float, ...], tool: float = 0.0) -> Optional[str]:
+    def _violation(self, q: tuple[float, ...], tool: float = 0.0) -> str | None:
         qm = np.array([math.radians(v) if rev else v for v, rev in zip(q, self.revolute)])
         try:
             self.arm.check_limits(qm)
@@ -171,7 +170,7 @@ class CardParams:
         self.limits = CARD_ARMS[arm][0]
         self.violation = functools.lru_cache(maxsize=None)(self._violation)
 
-    def _violation(self, line: str) -> Optional[str]:
+    def _violation(self, line: str) -> str | None:
         text = line.strip().upper()
         if text.startswith("%"):
             lo, hi = CARD_BOUNDS["%"]

@@ -75,7 +75,7 @@ AG (count("Communication'Pending 1", (1, -2)) >= 1 -> EF count("Top'Host Respons
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any, Optional
+from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from .config import Config
@@ -150,7 +150,7 @@ def stored_once_one(c: int, k: int) -> str:
     return STORED_ONCE.replace("(c, k)", f"({c}, {k})")
 
 
-def request_ids(config: "Config", ctx: Optional["RobotContext"] = None) -> tuple[tuple[int, int], ...]:
+def request_ids(config: "Config", ctx: "RobotContext" | None = None) -> tuple[tuple[int, int], ...]:
     """Every request id ``(c, k)`` the host may send in ``config`` (an over-approximation).
 
     Follows the script over every pose the arm may be in, every teach file and
@@ -211,7 +211,7 @@ def request_ids(config: "Config", ctx: Optional["RobotContext"] = None) -> tuple
     return tuple(sorted(ids))
 
 
-def properties(config: "Config | int | None" = None, ctx: Optional["RobotContext"] = None) -> dict[str, str]:
+def properties(config: "Config | int | None" = None, ctx: "RobotContext" | None = None) -> dict[str, str]:
     """The named CTL properties ``config`` declares (default: :data:`~.config.VERIFY`).
 
     An int is taken as the buffer size of the verification configuration.

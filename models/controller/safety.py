@@ -35,7 +35,6 @@ Validated  CMD     Out        ... if valid
 
 from __future__ import annotations
 
-from typing import Optional
 
 import cpn
 from cpn import var
@@ -48,7 +47,7 @@ from .context import RobotContext
 __all__ = ["module", "why_unsafe"]
 
 
-def why_unsafe(ctx: RobotContext, g: tuple, setup: Optional[tuple] = None) -> Optional[str]:
+def why_unsafe(ctx: RobotContext, g: tuple, setup: tuple | None = None) -> str | None:
     """Why the plan of goal ``g`` is unsafe under the settings ``setup`` (default: none set), or ``None``."""
     if setup is None:
         return ctx.check_plan(ctx.goal_plan(g))

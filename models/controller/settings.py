@@ -38,9 +38,9 @@ equals counts/ms: ``I116=60``).
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Optional
+from typing import TYPE_CHECKING
 
-from .config import AMAX, FRAME, LIMIT, PARAMETERS, TOOL, VMAX
+from .config import AMAX, FRAME, LIMIT, PARAMETERS, TOOL, VMAX, ConfigError
 
 if TYPE_CHECKING:
     from .context import RobotContext
@@ -78,10 +78,10 @@ def _g(v: float) -> str:
     return f"{v:g}"
 
 
-def validate(ctx: "RobotContext", s: Setup, kind: str, arg: tuple[int, ...]) -> Optional[str]:
+def validate(ctx: "RobotContext", s: Setup, kind: str, arg: tuple[int, ...]) -> str | None:
     """Why the parameter command ``(kind, arg)`` is invalid (``"invalid parameter: ..."``), or ``None``."""
     c = ctx.config
-    why: Optional[str] = None
+    why: str | None = None
     if kind == "param":
         if len(arg) != 1 or not 0 < arg[0] <= 100:
             why = f"speed override {arg} is outside (0, 100] %"
@@ -149,4 +149,4 @@ def card_line(ctx: "RobotContext", kind: str, arg: tuple[int, ...]) -> str:
         return f"P101={_g(v[0])}"
     if p == FRAME:
         return " ".join(f"P{111 + i}={_g(x)}" for i, x in enumerate(v))
-    raise ValueError(f"card_line: no card line for {kind} {arg}")
+    raise ConfigError(f"card_line: no card line for {kind} {arg}")

@@ -66,7 +66,6 @@ True
 
 from __future__ import annotations
 
-from typing import Optional
 
 import cpn
 from cpn import colours, var
@@ -90,7 +89,7 @@ def system_lines(n: int) -> dict[str, str]:
     }
 
 
-def admit(config: Config, kind: str, phase: str, homed: bool, latch: str, mode: str) -> Optional[str]:
+def admit(config: Config, kind: str, phase: str, homed: bool, latch: str, mode: str) -> str | None:
     """Why a (non-system) command of ``kind`` is refused now, or ``None`` if it is admitted."""
     if phase != "on":
         return "power off"
@@ -106,7 +105,7 @@ def admit(config: Config, kind: str, phase: str, homed: bool, latch: str, mode: 
     return None
 
 
-def system_refusal(kind: str, phase: str, latch: str) -> Optional[str]:
+def system_refusal(kind: str, phase: str, latch: str) -> str | None:
     """Why a system command is refused now (``None``: handled by its own transition)."""
     if kind == "power" and phase == "on":
         return "already powered"

@@ -45,10 +45,9 @@ from __future__ import annotations
 import functools
 import hashlib
 import json
-import math
 import os
 import tempfile
-from typing import TYPE_CHECKING, Optional
+from typing import TYPE_CHECKING
 
 import cpn
 from cpn import var
@@ -136,7 +135,7 @@ class TeachFiles:
         save(teach_program(self.ctx, positions), os.path.join(self.directory, name), arm=self.ctx.arm)
         return name
 
-    def _load_uncached(self, name: str) -> "tuple[Optional[tuple], Optional[str]]":
+    def _load_uncached(self, name: str) -> "tuple[tuple | None, str | None]":
         from robot.errors import TeachFileError
         from robot.teach import load
 
@@ -146,11 +145,11 @@ class TeachFiles:
             return None, "teach file error: " + str(e).replace(self.directory + os.sep, "")
         return tuple(self.ctx.to_token(q) for q in prog.positions), None
 
-    def read(self, name: str) -> Optional[tuple]:
+    def read(self, name: str) -> tuple | None:
         """The move positions of file ``name`` (token units), ``None`` if it does not load."""
         return self._load(name)[0]
 
-    def error(self, name: str) -> Optional[str]:
+    def error(self, name: str) -> str | None:
         """Why file ``name`` does not load, or ``None``."""
         return self._load(name)[1]
 

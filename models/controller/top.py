@@ -36,13 +36,13 @@ replacement mapping, which is how a researcher swaps a module.
 
 from __future__ import annotations
 
-from typing import Callable, Mapping, Optional
+from typing import Callable, Mapping
 
 import cpn
 
 from . import communication, hmi, interpolation, kinematics, parameters, pmac, safety, settings, system, teach
 from .colours import colour_sets
-from .config import Config
+from .config import Config, ConfigError
 from .context import RobotContext
 
 __all__ = ["MODULES", "build", "ModuleBuilder"]
@@ -85,14 +85,14 @@ ASSIGNMENT: dict[str, dict[str, str]] = {
 }
 
 
-def build(config: Config, ctx: Optional[RobotContext] = None,
-          modules: Optional[Mapping[str, ModuleBuilder]] = None) -> cpn.Module:
+def build(config: Config, ctx: RobotContext | None = None,
+          modules: Mapping[str, ModuleBuilder] | None = None) -> cpn.Module:
     """The ``Top`` module for ``config``; ``modules`` replaces some of :data:`MODULES`."""
     ctx = ctx or RobotContext(config)
     builders = {**MODULES, **(modules or {})}
     unknown = set(builders) - set(MODULES)
     if unknown:
-        raise ValueError(f"build(modules=...): unknown substitution transition(s) {sorted(unknown)}; "
+        raise ConfigError(f"build(modules=...): unknown substitution transition(s) {sorted(unknown)}; "
                          f"expected some of {list(MODULES)}")
     cs = colour_sets(config.timed)
     top = cpn.Module("Top")
