@@ -30,6 +30,8 @@ enumeration constants), tuples (products and lists), and small ``int`` /
 (0, 1, 2, 3)
 """
 
+# Long by design: the colour-set kinds of CPN ML (unit, bool, int, real, string, enum, index, product, record, union, list, subset, alias) share one ColourSet protocol; each is a short class, and one module keeps their common rules (order, membership, show) in view.
+
 from __future__ import annotations
 
 import itertools

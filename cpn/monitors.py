@@ -44,6 +44,8 @@ The kinds are CPN Tools' ones: :class:`Breakpoint` (generic),
 ((0, 1, 2, 3), 3)
 """
 
+# Long by design: the monitor kinds CPN Tools has (breakpoint, data collector, write-in-file, user-defined, marking size, list length, count transition occurrences, place content) share one observer protocol and its statistics; one module keeps them side by side.
+
 from __future__ import annotations
 
 import math

@@ -213,6 +213,7 @@ def _add(acc: dict, term: Any, k: int, binding: dict) -> None:
 
 def unfold(net: Any, max_slots: int = MAX_SLOTS, max_transitions: int = MAX_TRANSITIONS) -> Unfolding:
     """The unfolding of *net* (see the module docstring), or :class:`NotUnfoldable`."""
+    # Long by design: one pass over the transitions: bindings enumerated, guards and arcs evaluated, demand and effect vectors built, with the limits and the error context of each step in view.
     from .runtime import code_out as _code_out
 
     if net.is_timed:

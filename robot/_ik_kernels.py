@@ -143,6 +143,7 @@ def wrist_solve(T, q0, P, off, lo, hi, Binv, Tinv, rot_tol, cand, dist, nearest,
     (rows of ``cand``/``dist`` filled) or a negative code, with ``why``
     filled as the module docstring says.
     """
+    # Long by design: one straight-line numba kernel; split, it would pass some twenty values between the pieces.
     if pose_status(T, rot_tol) != 0:
         return BAD_POSE
     F = np.empty((3, 4))

@@ -408,6 +408,7 @@ def identify(
     -------
     CalibrationResult
     """
+    # Long by design: the identification's one Levenberg-Marquardt loop: residuals, Jacobian, damping and the stop rules share every array.
     qp = _check_pairs(arm, q_pairs)
     m = qp.shape[0]
     meas = np.asarray(measured_distances, dtype=float)

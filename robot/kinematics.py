@@ -29,6 +29,8 @@ array([1., 1., 0.])
 (5, 7, 4, 4)
 """
 
+# Long by design: SerialArm is the one arm class roboticists expect (fkine, jacob0, jacobe, ikine, ...); its link model and thread runner are already apart (dh.py, _threads.py).
+
 from __future__ import annotations
 
 import math

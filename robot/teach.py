@@ -54,6 +54,8 @@ Examples
 True
 """
 
+# Long by design: the teach/replay file format (reading, writing, validating, replaying) in one place, as its users read it.
+
 from __future__ import annotations
 
 import json

@@ -191,3 +191,35 @@ def test_only_explore_touches_the_store(graph: nx.DiGraph) -> None:
                     and node.args[1].value in private:
                 bad.append(f"{path.relative_to(ROOT)}:{node.lineno} {node.func.id}(..., {node.args[1].value!r})")
     assert not bad, "private fields of the store / StateSpace used outside analysis/explore:\n" + "\n".join(bad)
+
+
+MODULE_LINES = 600
+FUNCTION_LINES = 80
+REASON = "# Long by design:"
+
+
+def _long_without_reason() -> list[str]:
+    out = []
+    for mod, (path, _) in _modules().items():
+        text = path.read_text()
+        lines = text.splitlines()
+        if len(lines) > MODULE_LINES and REASON not in "\n".join(lines[:80]):
+            out.append(f"{path.relative_to(ROOT)}: {len(lines)} lines")
+        for node in ast.walk(ast.parse(text)):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                n = node.end_lineno - node.lineno + 1
+                first = node.body[0]
+                if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant) \
+                        and isinstance(first.value.value, str):  # the docstring is not code
+                    n -= first.end_lineno - first.lineno + 1
+                head = "\n".join(lines[node.lineno - 1: node.lineno + 60])
+                if n > FUNCTION_LINES and REASON not in head:
+                    out.append(f"{path.relative_to(ROOT)}:{node.lineno} {node.name}(): {n} lines")
+    return out
+
+
+def test_long_modules_and_functions_say_why() -> None:
+    """No module over 600 lines and no function over 80 (docstring not counted) without a
+    ``# Long by design:`` line at its top."""
+    long = _long_without_reason()
+    assert not long, "too long, and no reason given at the top:\n" + "\n".join(long)

@@ -5,6 +5,8 @@ the witness or counterexample path that explains a verdict.
 state space (:class:`_Graph`, built once per state space) and the satisfaction sets of the
 subformulas checked on it."""
 
+# Long by design: the checker is one class over one state space's arrays: labelling (sat) and explanation (paths) of each operator belong together, operator by operator.
+
 from __future__ import annotations
 
 import difflib

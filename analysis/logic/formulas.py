@@ -39,6 +39,8 @@ against a net (see :func:`analysis.logic.ctl.check`), so a formula can be writte
 once and checked on several nets.
 """
 
+# Long by design: the formula language is one closed set of mutually referring classes (state formulas contain arc formulas and quantifiers; quantifiers substitute into formulas; builders coerce texts through the parser); split, it would be an import loop.
+
 from __future__ import annotations
 
 import re

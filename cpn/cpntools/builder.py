@@ -18,6 +18,8 @@
   (``input``/``output``/``action``) and priorities are translated too.
 """
 
+# Long by design: one builder from the parsed .cpn document to a cpn.Net, page by page: its steps share the maps from CPN Tools ids to model elements.
+
 from __future__ import annotations
 
 import os

@@ -32,6 +32,8 @@ marked stand-in and lists it.
 'if Ok then 1`n else empty'
 """
 
+# Long by design: the CPN ML basis library in Python (lists, strings, integers, reals, multisets, time): one table of built-ins.
+
 from __future__ import annotations
 
 import ast

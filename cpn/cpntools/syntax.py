@@ -13,6 +13,8 @@ If(Infix('=', Id('n'), Id('k')), Infix('++', Infix('`', Const(1), Tuple(Id('n'),
 ['f', 'x']
 """
 
+# Long by design: the CPN ML grammar as one recursive-descent parser: the productions call one another.
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field

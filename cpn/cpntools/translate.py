@@ -24,6 +24,8 @@ def fact(_a):
     return (n * fact((n - 1)))
 """
 
+# Long by design: the translation of CPN ML expressions and patterns to Python, one case per construct of the language.
+
 from __future__ import annotations
 
 import keyword

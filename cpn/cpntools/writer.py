@@ -41,6 +41,8 @@ silently different from the net.
 [ph(1), ph(2)]
 """
 
+# Long by design: the .cpn writer: one XML element kind per function, in the order of CPN Tools' schema.
+
 from __future__ import annotations
 
 import copy
