@@ -47,82 +47,13 @@ from typing import Any
 
 import numpy as np
 
-
 from .checker import ModelChecker
 from .results import CTLResult, Decision
-from .formulas import (
-    AF,
-    AG,
-    AND,
-    AU,
-    AX,
-    EF,
-    EG,
-    EU,
-    EX,
-    FALSE,
-    IMPLIES,
-    NOT,
-    OR,
-    TRUE,
-    ArcFormula,
-    CTLError,
-    CTLNameError,
-    CTLSyntaxError,
-    Formula,
-    arc_pred,
-    as_formula,
-    count,
-    dead,
-    enabled,
-    exists,
-    forall,
-    initial,
-    marked,
-    occurs,
-    parse,
-    pred,
-    tokens,
-)
+from . import formulas
+from .formulas import *  # noqa: F403  (the formula language, re-exported: ctl.AG, ctl.marked, ...)
+from .formulas import as_formula, parse
 
-__all__ = [
-    "check",
-    "satisfying",
-    "CTLResult",
-    "ModelChecker",
-    "parse",
-    "AG",
-    "EF",
-    "AF",
-    "EG",
-    "EX",
-    "AX",
-    "EU",
-    "AU",
-    "NOT",
-    "AND",
-    "OR",
-    "IMPLIES",
-    "TRUE",
-    "FALSE",
-    "dead",
-    "initial",
-    "marked",
-    "enabled",
-    "tokens",
-    "count",
-    "pred",
-    "occurs",
-    "arc_pred",
-    "forall",
-    "exists",
-    "Decision",
-    "Formula",
-    "ArcFormula",
-    "CTLError",
-    "CTLSyntaxError",
-    "CTLNameError",
-]
+__all__ = ["check", "satisfying", "CTLResult", "Decision", "ModelChecker", *formulas.__all__]
 
 
 
