@@ -41,6 +41,7 @@ from . import encoding, monitors
 from .cpntools import load as load_cpn
 from .cpntools import save as save_cpn
 
+#: the version of the ``cpn`` distribution
 __version__ = "0.1.0"
 
 __all__ = [

@@ -946,9 +946,15 @@ def alias(name: str, base: ColourSet, timed: bool | None = None) -> ColourSet:
     return _Alias(name, base, base.timed if timed is None else timed)
 
 
+#: CPN ML's ``UNIT``: the one value ``()`` (a P/T net's places; an arc inscription ``None`` is ``1`()``)
 UNIT = unit()
+#: CPN ML's ``BOOL``: ``False``, ``True``
 BOOL = boolean()
+#: CPN ML's ``INT``: every Python ``int`` (unbounded, so not finite: use :func:`integer` with bounds)
 INT = integer()
+#: CPN ML's ``REAL``: Python ``float`` values (not finite)
 REAL = real()
+#: CPN ML's ``STRING``: Python ``str`` values (not finite)
 STRING = string()
+#: CPN ML's ``TIME``: model times, the integers from 0
 TIME = integer("TIME", 0)

@@ -60,9 +60,11 @@ __all__ = [
 #: The reserved parameter name through which inscriptions read the model time.
 NOW = "now"
 
-#: CPN Tools' priorities: a smaller number is a higher priority.
+#: CPN Tools' ``P_HIGH`` priority; a smaller number is a higher priority.
 P_HIGH = 100
+#: CPN Tools' ``P_NORMAL`` priority, every transition's default.
 P_NORMAL = 1000
+#: CPN Tools' ``P_LOW`` priority.
 P_LOW = 10000
 
 

@@ -35,6 +35,7 @@ from .multiset import MultiSet, TimedMultiSet
 
 __all__ = ["Module", "Place", "Transition", "Arc", "Substitution", "PORT_KINDS"]
 
+#: the values of ``Module.place(..., port=)``: an input, output or input/output port
 PORT_KINDS = ("in", "out", "io")
 
 

@@ -291,6 +291,7 @@ MultiSet._hash_items = staticmethod(_items_hash)  # type: ignore[attr-defined]
 
 
 EMPTY = MultiSet()
+#: the empty multiset (CPN ML's ``empty``); multisets are values, so one instance serves all
 empty = EMPTY
 
 

@@ -18,11 +18,17 @@ import cpn
 __all__ = ["main", "build_parser", "EXIT_CODES", "EXIT_OK", "EXIT_FAILED", "EXIT_BAD_INPUT", "EXIT_PARTIAL",
            "EXIT_INTERRUPTED", "EXIT_INTERNAL"]
 
+#: exit code: a complete result (a Full state space, a finished run) and every property holds
 EXIT_OK = 0
+#: exit code: a property fails (its counterexample is printed)
 EXIT_FAILED = 1
+#: exit code: bad input (the model, an option, a file): a one-line ``cpn: error: ...``
 EXIT_BAD_INPUT = 2
+#: exit code: a partial result (a stop option such as ``--max-nodes`` was hit)
 EXIT_PARTIAL = 3
+#: exit code: interrupted (Ctrl-C or SIGTERM); what was computed is reported, marked partial
 EXIT_INTERRUPTED = 130
+#: exit code: an internal error (a bug): the traceback is printed
 EXIT_INTERNAL = 70
 
 #: what each exit code of ``cpn`` means
@@ -39,6 +45,19 @@ _SUBCOMMANDS = ("analysis.cli.report", "analysis.cli.simulate", "analysis.cli.ex
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``cpn`` argument parser, with every subcommand that imports (``report``, ``simulate``, ``export``).
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        Its epilog lists :data:`EXIT_CODES`.
+
+    Examples
+    --------
+    >>> args = build_parser().parse_args(["report", "models.classic.simple_protocol:net"])
+    >>> args.command, args.model
+    ('report', 'models.classic.simple_protocol:net')
+    """
     parser = argparse.ArgumentParser(
         prog="cpn",
         description="Hierarchical timed Coloured Petri Nets: state spaces, reports, simulation.",

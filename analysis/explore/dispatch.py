@@ -61,6 +61,7 @@ from .statespace import StateSpace
 __all__ = ["state_space", "BACKENDS"]
 
 
+#: the values of ``state_space(..., backend=)``: ``"auto"`` picks ``"compiled"`` when the net allows it
 BACKENDS = ("auto", "python", "compiled")
 
 

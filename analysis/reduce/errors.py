@@ -6,6 +6,7 @@ from cpn.errors import CPNError
 
 __all__ = ["SECTIONS", "ReductionError", "ReductionRefused"]
 
+#: the names of the report sections a reduction may preserve (``Reduction.preserves``)
 SECTIONS = ("statistics", "boundedness", "home", "dead markings", "dead transitions", "live transitions",
             "fairness")
 

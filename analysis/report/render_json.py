@@ -64,6 +64,7 @@ if TYPE_CHECKING:
 
 __all__ = ["render_json", "report_dict", "SCHEMA"]
 
+#: the ``"schema"`` field of every JSON report: its format name and version
 SCHEMA = "cpn-report/1"
 
 

@@ -82,14 +82,40 @@ __all__ = [
     "NO_FAIRNESS",
 ]
 
+#: fairness verdict: the transition occurs infinitely often in every infinite occurrence sequence
 IMPARTIAL = "Impartial"
+#: fairness verdict: ... in every infinite sequence in which it is enabled infinitely often
 FAIR = "Fair"
+#: fairness verdict: ... in every infinite sequence in which it is continuously enabled from some point
 JUST = "Just"
+#: fairness verdict: none of the above
 NO_FAIRNESS = "No Fairness"
 
 
 @dataclass(frozen=True)
 class Statistics:
+    """The report's *Statistics* section: the sizes of the state space and of its SCC graph.
+
+    Attributes
+    ----------
+    nodes, arcs : int
+        Nodes and arcs of the state space.
+    seconds : float
+        Time taken to explore it.
+    status : str
+        ``"Full"`` or ``"Partial"`` (a stop option was hit: :attr:`stop_reason`).
+    scc_nodes, scc_arcs : int
+        Nodes and arcs of the SCC graph.
+    scc_seconds : float
+        Time taken to build the SCC graph.
+    stop_reason : str or None
+        Which stop option ended a partial exploration.
+    backend : str
+        Which backend explored the space (``"python"``, ``"compiled"``, ...).
+    backend_note : str or None
+        Why the compiled backend was not used, when it was not.
+    """
+
     nodes: int
     arcs: int
     seconds: float
@@ -98,29 +124,71 @@ class Statistics:
     scc_arcs: int
     scc_seconds: float
     stop_reason: str | None = None
-    backend: str = "python"            # which backend explored the space
-    backend_note: str | None = None    # why not the compiled one, when it was not used
+    backend: str = "python"
+    backend_note: str | None = None
 
 
 @dataclass(frozen=True)
 class Boundedness:
-    integer: dict[str, tuple[int, int]]  # place instance -> (upper, lower)
+    """The report's *Boundedness Properties*: integer and multiset bounds of every place instance.
+
+    Attributes
+    ----------
+    integer : dict
+        Place instance -> ``(upper, lower)`` number of tokens.
+    upper_multiset, lower_multiset : dict
+        Place instance -> the smallest multiset above (largest below) every marking of the place.
+    max_tokens_in_place, max_tokens_per_marking : int or None
+        The largest number of tokens on one place, and in one marking; ``None`` when no node
+        was explored.
+    upper_multiset_text, lower_multiset_text : dict
+        The multiset bounds in CPN Tools' text, e.g. ``1`ph(1)++1`ph(2)``.
+    """
+
+    integer: dict[str, tuple[int, int]]
     upper_multiset: dict[str, MultiSet]
     lower_multiset: dict[str, MultiSet]
-    max_tokens_in_place: int | None  # None when no node was explored
+    max_tokens_in_place: int | None
     max_tokens_per_marking: int | None
-    upper_multiset_text: dict[str, str] = field(default_factory=dict)  # CPN Tools text, e.g. 1`ph(1)++1`ph(2)
+    upper_multiset_text: dict[str, str] = field(default_factory=dict)
     lower_multiset_text: dict[str, str] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
 class HomeProperties:
+    """The report's *Home Properties*.
+
+    Attributes
+    ----------
+    home_markings : tuple of int
+        The nodes that are home markings (reachable from every node).
+    all_nodes : bool
+        Every node is a home marking (CPN Tools prints ``All``).
+    """
+
     home_markings: tuple[int, ...]
-    all_nodes: bool  # every node is a home marking (CPN Tools prints "All")
+    all_nodes: bool
 
 
 @dataclass(frozen=True)
 class LivenessProperties:
+    """The report's *Liveness Properties*: dead markings, dead and live transition instances.
+
+    Attributes
+    ----------
+    dead_markings : tuple of int
+        The nodes without successors.
+    dead_transitions : tuple of str
+        Transition instances that occur on no arc.
+    live_transitions : tuple of str
+        Transition instances that can occur again from every node (they occur in every
+        terminal SCC).
+    num_transitions : int
+        The number of transition instances of the net.
+    dead_marking_texts : dict
+        The markings of the first :data:`DEAD_MARKINGS_SHOWN` dead markings.
+    """
+
     dead_markings: tuple[int, ...]
     dead_transitions: tuple[str, ...]
     live_transitions: tuple[str, ...]
@@ -137,8 +205,19 @@ DEAD_MARKINGS_SHOWN = 20
 
 @dataclass(frozen=True)
 class FairnessProperties:
-    per_transition: dict[str, str]  # transition instance -> IMPARTIAL | FAIR | JUST | NO_FAIRNESS; {} if acyclic
-    infinite_sequences: bool  # False: the graph has no cycle (then per_transition is empty)
+    """The report's *Fairness Properties* (see the module docstring for the verdicts).
+
+    Attributes
+    ----------
+    per_transition : dict
+        Transition instance -> :data:`IMPARTIAL`, :data:`FAIR`, :data:`JUST` or
+        :data:`NO_FAIRNESS`; empty when the state space has no cycle.
+    infinite_sequences : bool
+        ``False`` when the state space has no cycle (then :attr:`per_transition` is empty).
+    """
+
+    per_transition: dict[str, str]
+    infinite_sequences: bool
 
     def verdict(self, transition: str) -> str:
         """The fairness of a transition instance; ``"Impartial"`` (vacuously) when there
@@ -151,6 +230,19 @@ class FairnessProperties:
 
 
 def statistics(ss: StateSpace) -> Statistics:
+    """The *Statistics* section of *ss*: its size, its SCC graph's size and how it was explored.
+
+    Examples
+    --------
+    >>> import cpn
+    >>> from analysis.explore import state_space
+    >>> top = cpn.Module("M")
+    >>> a = top.place("A", cpn.UNIT, init=[()]); b = top.place("B", cpn.UNIT)
+    >>> t = top.transition("T"); _ = top.arc(a, t, None); _ = top.arc(t, b, None)
+    >>> s = statistics(state_space(cpn.Net(top)))
+    >>> s.nodes, s.arcs, s.status, s.scc_nodes
+    (2, 1, 'Full', 2)
+    """
     g = scc_graph(ss)
     return Statistics(ss.num_nodes, ss.num_arcs, ss.seconds, ss.status, g.num_nodes, g.num_arcs,
                       g.seconds, ss.stop_reason, getattr(ss, "backend", "python"), getattr(ss, "backend_note", None))
@@ -231,6 +323,7 @@ def _text(m: MultiSet, cs: Any) -> str:
 
 
 def home_properties(ss: StateSpace) -> HomeProperties:
+    """The *Home Properties* section of *ss*: its home markings (a reduced space answers through its reduction)."""
     if getattr(ss, "reduction", None) is not None:
         return _reduced(ss, "home")
     members = tuple(home_markings(ss))
@@ -238,6 +331,11 @@ def home_properties(ss: StateSpace) -> HomeProperties:
 
 
 def liveness(ss: StateSpace) -> LivenessProperties:
+    """The *Liveness Properties* section of *ss*: dead markings, dead and live transition instances.
+
+    A transition instance is live when it occurs in every terminal SCC (so it can occur again
+    from every reachable marking); a reduced space answers through its reduction.
+    """
     if getattr(ss, "reduction", None) is not None:
         return _reduced(ss, "liveness")
     net = ss.net

@@ -57,6 +57,10 @@ def _text(el: ET.Element | None) -> str:
 
 @dataclass
 class Declaration:
+    """One declaration of the ``<globbox>``: a ``<color>``, ``<var>``, ``<ml>``, ``<globref>`` or
+    ``<channel>`` (its *kind*), with its XML *element*, the *text* CPN Tools shows and the name of
+    the ``<block>`` it is in."""
+
     kind: str  # color var ml globref channel
     element: ET.Element
     id: str
@@ -66,6 +70,10 @@ class Declaration:
 
 @dataclass
 class PlaceElement:
+    """A ``<place>`` of a page: its *name* (:func:`cpn_name` of its *text*), colour set *type*,
+    initial marking *init* (CPN ML text), *port* kind (``"in"``, ``"out"``, ``"io"`` or ``None``)
+    and *fusion* set."""
+
     id: str
     name: str
     text: str
@@ -78,6 +86,10 @@ class PlaceElement:
 
 @dataclass
 class TransElement:
+    """A ``<trans>`` of a page: its inscriptions as CPN ML text (*guard*, *time*, *code*,
+    *priority*, *channel*) and, for a substitution transition, its *subpage* and the ``(port,
+    socket)`` place ids of *portsock*."""
+
     id: str
     name: str
     text: str
@@ -93,6 +105,10 @@ class TransElement:
 
 @dataclass
 class ArcElement:
+    """An ``<arc>``: its *orientation* (``"PtoT"``, ``"TtoP"``, ``"BOTHDIR"``; CPN Tools 4 also
+    writes inhibitor and reset arcs), the *trans* and *place* ids it joins and its inscription
+    *annot* (CPN ML text)."""
+
     id: str
     orientation: str
     trans: str
@@ -103,6 +119,8 @@ class ArcElement:
 
 @dataclass
 class Page:
+    """A ``<page>``: its places, transitions and arcs (:attr:`empty` when it has no node)."""
+
     id: str
     name: str
     places: list[PlaceElement] = field(default_factory=list)
@@ -116,6 +134,9 @@ class Page:
 
 @dataclass
 class Monitor:
+    """A monitor of a ``<monitorblock>``: its *type*, the ``(node id, page instance id)`` *nodes* it
+    observes, its ML functions by name (*declarations*) and *options*."""
+
     id: str
     name: str
     type: str
@@ -129,6 +150,9 @@ class Monitor:
 
 @dataclass
 class CpnDocument:
+    """A whole ``.cpn`` file as plain data (:func:`parse_document`): declarations, pages by id, the
+    instance tree of the prime pages, monitors."""
+
     declarations: list[Declaration]
     pages: dict[str, Page]
     #: (page id, [(transition id, child tree), ...]) for each prime page instance

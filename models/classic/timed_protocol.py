@@ -72,7 +72,9 @@ from cpn.monitors import CountTransitionOccurrences, DataCollection, MarkingSize
 
 __all__ = ["net", "monitors", "PACKETS", "STOP"]
 
+#: ``val stop = "########"``: the last packet
 STOP = "########"
+#: The data packets sent by default (``net(packets=...)``), :data:`STOP` last.
 PACKETS = ("Modellin", "g and An", "alysis b", "y Means ", "of Colou", "red Petr", "i Nets##", STOP)
 
 

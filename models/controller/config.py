@@ -299,15 +299,16 @@ CARD = TIMED.replace(card_cycle=True, script=(
 #: (abstractions the software card does not produce).
 COSIM = VERIFY.replace(cosim=True, max_losses=0, estop=False, following_error=False)
 
-#: The six-axis Motoman HP6 (``robot.arms.hp6``): the paper's points A, B, C with the
-#: attitudes of ``robot.experiment``, a point out of reach and one below the table, the
-#: mastering pose as home; the verification script with the jog on the B axis (beyond its
-#: 45 deg limit from every pose the arm can be in).
+#: The HP6 configuration's points: the paper's A, B, C, a point out of reach and one below the table.
 HP6_POINTS: tuple[tuple[float, float, float], ...] = (
     (788.59, 0.152, 788.25), (853.25, 105.25, 860.25), (766.58, 188.58, 788.58),
     (2000.0, 0.0, 500.0), (788.59, 0.152, 100.0))
+#: The tool attitudes (roll, pitch, yaw) at :data:`HP6_POINTS`, those of ``robot.experiment``.
 HP6_ATTITUDES: tuple[tuple[float, float, float], ...] = (
     (math.pi, 0.0, 0.0), (math.pi, 0.0, 0.15), (math.pi, 0.0, 0.30), (math.pi, 0.0, 0.0), (math.pi, 0.0, 0.0))
+#: The six-axis Motoman HP6 (``robot.arms.hp6``): :data:`HP6_POINTS` with the attitudes of
+#: ``robot.experiment``, the mastering pose as home; the verification script with the jog on
+#: the B axis (beyond its 45 deg limit from every pose the arm can be in).
 HP6 = VERIFY.replace(
     arm="hp6", points=HP6_POINTS, attitudes=HP6_ATTITUDES, home_q=(0.0, -90.0, 0.0, 0.0, -90.0, 0.0),
     script=tuple(("jog", (4, 150)) if kind == "jog" else (kind, arg) for kind, arg in VERIFY_SCRIPT))

@@ -47,6 +47,7 @@ from .context import RobotContext
 
 __all__ = ["MODULES", "build", "ModuleBuilder"]
 
+#: The type of a module builder: ``(config, context) -> cpn.Module``, one per substitution transition.
 ModuleBuilder = Callable[[Config, RobotContext], cpn.Module]
 
 #: Substitution transition name -> module builder (the default modules).

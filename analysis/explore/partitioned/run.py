@@ -50,6 +50,7 @@ from .spec import ModelSpec, as_spec
 
 __all__ = ["partitioned_state_space", "distributed_state_space", "PartitionedResult", "BACKENDS", "KEEP_OPTIONS"]
 
+#: the values of ``keep=``: what the coordinator gathers (only the counts, the states too, or the whole graph)
 KEEP_OPTIONS = ("counts", "states", "graph")
 
 
