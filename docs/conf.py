@@ -29,7 +29,6 @@ exclude_patterns = ["_build"]
 
 autodoc_member_order = "bysource"
 numpydoc_show_class_members = False  # autodoc lists the members; numpydoc would add a second table
-numpydoc_validation_checks: set[str] = set()
 
 # docs/ctl.md's grammar block is labelled ``ebnf``, which Pygments' EBNF lexer cannot tokenise
 # (``(* ... *)`` comments after rules): it is shown as plain text, which is what it should be

@@ -45,6 +45,8 @@ PAGES = (
 #: the packages whose modules the reference documents
 PACKAGES = ("cpn", "analysis", "robot", "models")
 
+_MISSING = object()
+
 #: a constant's value is shown when its ``repr`` is at most this long
 VALUE_WIDTH = 60
 
@@ -129,6 +131,7 @@ def constant_doc(modname: str, name: str) -> str | None:
     The modules searched: *modname*, then every loaded module of the same package (:data:`PACKAGES`)
     that holds the same object under the same name.
     """
+    from sphinx.errors import PycodeError
     from sphinx.pycode import ModuleAnalyzer
 
     obj = getattr(importlib.import_module(modname), name)
@@ -140,15 +143,12 @@ def constant_doc(modname: str, name: str) -> str | None:
     for candidate in candidates:
         try:
             docs = ModuleAnalyzer.for_module(candidate).find_attr_docs()
-        except Exception:  # no source (a compiled or generated module): nothing to read
+        except PycodeError:  # no source (a compiled or generated module): nothing to read
             continue
         lines = docs.get(("", name))
         if lines and "".join(lines).strip():
             return "\n".join(lines).strip()
     return None
-
-
-_MISSING = object()
 
 
 def module_rst(modname: str, level: int = 0) -> list[str]:
