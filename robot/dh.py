@@ -25,7 +25,9 @@ from .errors import ArgumentError, ArgumentTypeError
 __all__ = ["CONVENTIONS", "Convention", "Link", "link_parts"]
 
 FloatArray = NDArray[np.float64]
+#: the name of a D-H convention: standard (Denavit-Hartenberg), modified (Craig), modified with a beta twist (Hayati)
 Convention = Literal["standard", "modified", "mdh-beta"]
+#: the D-H conventions a link may use
 CONVENTIONS: tuple[str, ...] = ("standard", "modified", "mdh-beta")
 
 

@@ -91,7 +91,9 @@ __all__ = [
     "replay",
 ]
 
+#: the ``format`` field every teach file carries
 TEACH_FORMAT = "robot-teach"
+#: the version of the teach file format: the one version written and read
 TEACH_VERSION = 1
 
 
@@ -173,6 +175,7 @@ class Dwell:
         object.__setattr__(self, "seconds", s)
 
 
+#: one step of a teach program: a move, a gripper action, a speed change or a dwell
 Step = Move | Gripper | Speed | Dwell
 _STEP_TYPES = (Move, Gripper, Speed, Dwell)
 

@@ -48,20 +48,7 @@ import apiref  # noqa: E402  (docs/_ext/apiref.py: the pages' rule)
 #: ``"module: name"`` whose documentation is missing in files that other work is editing now
 #: (``cpn/compiler.py``, ``cpn/simulator.py``, ``cpn/unfold.py``, ``robot/``, ``analysis/logic/``);
 #: empty it as they gain their docstrings / ``#:`` comments
-PENDING: set[str] = {
-    # analysis/logic/ (the lead's room now)
-    "analysis.logic.ctl: FALSE", "analysis.logic.ctl: TRUE", "analysis.logic.ctl: dead", "analysis.logic.ctl: initial",
-    "analysis.logic.formulas: And", "analysis.logic.formulas: ArcAnd", "analysis.logic.formulas: ArcNot",
-    "analysis.logic.formulas: ArcOr", "analysis.logic.formulas: ArcTrue", "analysis.logic.formulas: FALSE",
-    "analysis.logic.formulas: Implies", "analysis.logic.formulas: Not", "analysis.logic.formulas: Or",
-    "analysis.logic.formulas: TRUE", "analysis.logic.formulas: WILD", "analysis.logic.formulas: dead",
-    "analysis.logic.formulas: initial",
-    # robot/
-    "robot: CONVENTIONS", "robot.kinematics: CONVENTIONS", "robot.dh: CONVENTIONS", "robot.dh: Convention",
-    "robot.ik.base: DUP_TOL", "robot.ik.base: LIMIT_TOL", "robot.ik.base: REACH_TOL",
-    "robot.ik.base: SHOULDER_SINGULAR_TOL", "robot.ik.base: VERTICAL_TOL", "robot.ik.base: WRIST_SINGULAR_TOL",
-    "robot.pmac.servo: DAC_FULL_SCALE", "robot.teach: Step", "robot.teach: TEACH_FORMAT", "robot.teach: TEACH_VERSION",
-}
+PENDING: set[str] = set()
 
 
 def own_doc(obj: object) -> str | None:

@@ -177,7 +177,9 @@ class Const(Formula):
         return "true" if self.value else "false"
 
 
+#: the formula that holds in every node (text ``true``)
 TRUE = Const(True)
+#: the formula that holds in no node (text ``false``)
 FALSE = Const(False)
 
 
@@ -197,7 +199,9 @@ class Initial(Formula):
         return "initial"
 
 
+#: holds in dead markings, nodes with no enabled binding element (text ``dead``)
 dead = Dead()
+#: holds in the initial marking, node 1 (text ``initial``)
 initial = Initial()
 
 
@@ -384,6 +388,7 @@ class _Wild:
         return (_Wild, ())
 
 
+#: the wildcard ``_`` in a quantified pattern: matches any value in its position
 WILD = _Wild()
 
 
@@ -466,6 +471,8 @@ class Compare(Formula):
 # boolean connectives --------------------------------------------------------
 @dataclass(frozen=True, repr=False)
 class Not(Formula):
+    """``not sub``: holds where *sub* does not (``~f`` builds it)."""
+
     sub: Formula
 
     def children(self) -> tuple[Formula, ...]:
@@ -483,6 +490,8 @@ def _operand(f: Formula) -> str:
 
 @dataclass(frozen=True, repr=False)
 class And(Formula):
+    """``left and right`` (``f & g``, :func:`AND` build it)."""
+
     left: Formula
     right: Formula
 
@@ -495,6 +504,8 @@ class And(Formula):
 
 @dataclass(frozen=True, repr=False)
 class Or(Formula):
+    """``left or right`` (``f | g``, :func:`OR` build it)."""
+
     left: Formula
     right: Formula
 
@@ -507,6 +518,8 @@ class Or(Formula):
 
 @dataclass(frozen=True, repr=False)
 class Implies(Formula):
+    """``left -> right``: holds where *left* fails or *right* holds (:func:`IMPLIES`)."""
+
     left: Formula
     right: Formula
 
@@ -875,6 +888,8 @@ class ArcFormula:
 
 @dataclass(frozen=True, repr=False)
 class ArcTrue(ArcFormula):
+    """The arc formula that every arc satisfies (``EX[true]``)."""
+
     def text(self) -> str:
         return "true"
 
@@ -904,6 +919,8 @@ class ArcPredicate(ArcFormula):
 
 @dataclass(frozen=True, repr=False)
 class ArcNot(ArcFormula):
+    """An arc that does not satisfy *sub*."""
+
     sub: ArcFormula
 
     def text(self) -> str:
@@ -912,6 +929,8 @@ class ArcNot(ArcFormula):
 
 @dataclass(frozen=True, repr=False)
 class ArcAnd(ArcFormula):
+    """An arc that satisfies both *left* and *right*."""
+
     left: ArcFormula
     right: ArcFormula
 
@@ -921,6 +940,8 @@ class ArcAnd(ArcFormula):
 
 @dataclass(frozen=True, repr=False)
 class ArcOr(ArcFormula):
+    """An arc that satisfies *left* or *right*."""
+
     left: ArcFormula
     right: ArcFormula
 

@@ -47,11 +47,17 @@ __all__ = [
 FloatArray = NDArray[np.float64]
 TWO_PI = 2.0 * math.pi
 
+#: slack on the joint limits (rad or m)
 LIMIT_TOL = 1e-9
+#: relative slack on the cos/sin arguments at the edge of the workspace
 REACH_TOL = 1e-9
+#: ``|sin theta5|`` below which a spherical wrist is singular (``theta4`` keeps ``q0``'s value)
 WRIST_SINGULAR_TOL = 1e-10
+#: wrist centre within this fraction of the arm's size from axis 1: a shoulder singularity
 SHOULDER_SINGULAR_TOL = 1e-12
+#: how far from vertical a SCARA's tool axis may be
 VERTICAL_TOL = 1e-6
+#: solutions this close in joint space are the same one
 DUP_TOL = 1e-9
 
 

@@ -35,6 +35,7 @@ from robot.pmac.errors import PmacValueError
 
 __all__ = ["Plant", "PID", "DAC_FULL_SCALE"]
 
+#: the servo output at full scale (a 16-bit DAC: 32767 counts)
 DAC_FULL_SCALE = 32767.0
 
 
