@@ -56,7 +56,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Union
 
-from .colours import ENUMERATION_LIMIT, ColourSet
+from .colours import ENUMERATION_LIMIT, ColourSet, values_within
 from .errors import InscriptionError
 from .flatten import FlatNet, FlatPlace, FlatTransition, same_colour_set
 from .inscriptions import NOW, Const, Pattern, Tuple, Var, parameters, term_list
@@ -227,6 +227,33 @@ class BindingPlan:
         return tuple(s.binder for s in self.steps if isinstance(s.binder, Enumeration))
 
     @property
+    def enabling_steps(self) -> int:
+        """How many of :attr:`steps` decide whether (and when) a binding is enabled: all but
+        the trailing enumerations with no check after them -- free variables that no guard
+        and no input arc uses (only the code segment, output arcs or delays do), e.g. a
+        random draw modelled as a free variable.  Every enabled prefix (the values of
+        :attr:`prefix_variables`) goes on with every combination of their values, in the
+        order of :func:`itertools.product` over their colour sets."""
+        n = len(self.steps)
+        while n > 1:
+            last = self.steps[n - 1]
+            if not isinstance(last.binder, Enumeration) or last.guards or last.demands:
+                break
+            n -= 1
+        return n
+
+    @property
+    def occurrence_enumerations(self) -> tuple[Enumeration, ...]:
+        """The enumerations after :attr:`enabling_steps` (see there), in loop order."""
+        return tuple(s.binder for s in self.steps[self.enabling_steps:])  # type: ignore[misc]
+
+    @property
+    def prefix_variables(self) -> tuple[str, ...]:
+        """The variables bound within :attr:`enabling_steps`: :attr:`variables` without the
+        :attr:`occurrence_enumerations`' ones (which are its last)."""
+        return self.variables[:len(self.variables) - (len(self.steps) - self.enabling_steps)]
+
+    @property
     def written(self) -> frozenset[int]:
         """The places whose multiset an occurrence replaces."""
         return frozenset(e.place for e in self.effects if not e.pure_read)
@@ -386,7 +413,7 @@ def _bindings(pat: Any, src_cs: ColourSet, bound: list[str], out: list[BoundVari
         if pat.name not in bound:
             bound.append(pat.name)
             vcs = pat.colour_set
-            if vcs is not None and not same_colour_set(vcs, src_cs):
+            if vcs is not None and not same_colour_set(vcs, src_cs) and not values_within(src_cs, vcs):
                 out.append(BoundVariable(pat.name, vcs, vcs))
             else:
                 out.append(BoundVariable(pat.name, src_cs))

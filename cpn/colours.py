@@ -952,3 +952,40 @@ INT = integer()
 REAL = real()
 STRING = string()
 TIME = integer("TIME", 0)
+
+
+def values_within(a: ColourSet, b: ColourSet) -> bool:
+    """Whether every value of colour set *a* is, by the two definitions, a value of *b*
+    (``False`` when that cannot be told without testing values).  Time does not matter:
+    ``INT`` and ``INT timed`` hold the same values.  The code generator uses it to leave
+    out membership tests of produced tokens whose values are known to lie in *a*.
+
+    >>> values_within(integer("A", 1, 3), integer("B", timed=True)), values_within(integer("B"), integer("A", 1, 3))
+    (True, False)
+    >>> values_within(product("P", integer("I"), string("S")), product("Q", integer("J", timed=True), string("T")))
+    True
+    """
+    while isinstance(a, _Alias):
+        a = a.base
+    while isinstance(b, _Alias):
+        b = b.base
+    if a is b:
+        return True
+    if type(a) is not type(b):
+        return False
+    if type(a) in (_Unit, _Bool, _Real, _String):
+        return True
+    if type(a) is _Int:
+        return ((b.lo is None or (a.lo is not None and a.lo >= b.lo))  # type: ignore[attr-defined]
+                and (b.hi is None or (a.hi is not None and a.hi <= b.hi)))  # type: ignore[attr-defined]
+    if type(a) is _Product:
+        ca, cb = a.components, b.components  # type: ignore[attr-defined]
+        return len(ca) == len(cb) and all(values_within(x, y) for x, y in zip(ca, cb))
+    return False
+
+
+def product_components(cs: ColourSet) -> tuple[ColourSet, ...] | None:
+    """The components of product colour set *cs* (through aliases), or None when it is no product."""
+    while isinstance(cs, _Alias):
+        cs = cs.base
+    return cs.components if isinstance(cs, _Product) else None

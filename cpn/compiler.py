@@ -14,7 +14,10 @@ A net compiles each transition instance once, in two stages:
      :attr:`CompiledTransition.variables`) enabled in marking tuple ``M`` --
      for a timed net it yields ``(binding, ready_time)``;
    * ``apply(M, binding, now)`` returns the marking tuple after the occurrence;
-   * ``succ`` and ``explore`` (untimed nets) fuse the two.
+   * ``succ`` and ``explore`` (untimed nets) fuse the two;
+   * ``prefix(M)`` (None unless the plan has occurrence-only enumerations,
+     :attr:`cpn.binding_plan.BindingPlan.enabling_steps`) yields the enabled
+     prefixes the simulator counts bindings by.
 
 A *constant* transition (an untimed net's transition whose arcs all carry
 constant tokens, with no guard or code: every transition of a P/T net) skips
@@ -52,7 +55,7 @@ class CompiledTransition:
     makes its plan only when asked for.
     """
 
-    _LAZY = frozenset(("enum", "apply", "succ", "explore", "namespace", "source"))
+    _LAZY = frozenset(("enum", "apply", "succ", "explore", "prefix", "namespace", "source"))
 
     def __init__(self, index: int, name: str, priority: int, variables: tuple[str, ...],
                  reads: frozenset[int], writes: frozenset[int], inputs: frozenset[int],
@@ -100,6 +103,7 @@ class CompiledTransition:
                 self.apply = ns["apply"]
                 self.succ = ns.get("succ")
                 self.explore = ns.get("explore")
+            self.prefix = ns.get("prefix")
             return self.__dict__[name]
         raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 

@@ -16,7 +16,14 @@ One transition instance's functions, each chosen by a :class:`Mode`:
   and interns the written places through a state store's per-place
   ``intern_counts(counts, hash) -> id`` functions *I*, with memos *X* of
   (old id, values moved) -> new id for the places the plan marks ``memo``;
-  it yields ``((transition, values), successor key)``.
+  it yields ``((transition, values), successor key)``;
+* ``prefix(M)`` (:attr:`Mode.PREFIX`, when the plan has
+  :attr:`~cpn.binding_plan.BindingPlan.occurrence_enumerations`) is ``enum``
+  cut before those trailing free variables that no guard or input arc uses:
+  it yields the enabled values of the plan's ``prefix_variables`` (timed:
+  ``(prefix, ready time)``); each stands for the bindings ``prefix + c``
+  for every ``c`` of the product of those variables' colour sets, the order
+  in which ``enum`` yields them.  The simulator counts them without listing.
 
 :func:`generate` writes all of them and compiles them into one namespace.
 """
@@ -29,7 +36,7 @@ from collections.abc import Callable
 from typing import Any
 
 from .binding_plan import BindingPlan, DemandCheck, Enumeration, Matcher, PlaceEffect, component_colour_set
-from .colours import ColourSet
+from .colours import ColourSet, product_components, values_within
 from .errors import CPNError, InscriptionError
 from .flatten import same_colour_set
 from .inscriptions import NOW, Const, Pattern, Tuple, Var, parameters
@@ -53,6 +60,7 @@ class Mode(enum.Enum):
     APPLY = "apply"      # the marking after one occurrence
     SUCC = "succ"        # enumeration fused with firing: (binding element, state)
     EXPLORE = "explore"  # fused, and interning the written places in a store: ((transition, values), key)
+    PREFIX = "prefix"    # the enabled prefixes: enum without the trailing occurrence-only enumerations
 
     @property
     def fused(self) -> bool:
@@ -73,10 +81,12 @@ def runtime_namespace() -> dict[str, Any]:
 
 
 def generate(plan: BindingPlan, check_colours: bool = True) -> tuple[dict, str]:
-    """The namespace holding ``enum``, ``apply`` (and for untimed nets ``succ``, ``explore``) of *plan*,
-    and their source."""
+    """The namespace holding ``enum``, ``apply`` (and for untimed nets ``succ``, ``explore``; for a plan
+    with occurrence-only enumerations ``prefix``) of *plan*, and their source."""
     e = _Emitter(plan, check_colours)
     enum_src = e.enumerator(Mode.ENUM)
+    if plan.occurrence_enumerations:
+        enum_src += "\n\n" + e.enumerator(Mode.PREFIX)
     fused_src = e.enumerator(Mode.SUCC) + "\n\n" + e.enumerator(Mode.EXPLORE) if not plan.timed_net else ""
     apply_src = e.applier()
     source = enum_src + "\n\n" + apply_src + "\n\n" + fused_src + "\n"
@@ -159,8 +169,13 @@ class _Emitter:
         """``enum``, ``succ`` or ``explore``: the plan's steps as nested loops, then the yield of *mode*."""
         plan = self.plan
         self.lines = []
+        steps, variables = plan.steps, plan.variables
+        if mode is Mode.PREFIX:
+            steps, variables = steps[:plan.enabling_steps], plan.prefix_variables
         if mode is Mode.EXPLORE:
             self.emit(0, "def explore(I, X, M, PK):")
+        elif mode is Mode.PREFIX:
+            self.emit(0, "def prefix(M):")
         else:
             self.emit(0, "def succ(M):" if mode.fused else "def enum(M):")
         if mode.fused:
@@ -183,7 +198,7 @@ class _Emitter:
             self.emit(depth, "_rt = 0")
         evaluated: dict[tuple[int, int], str] = {}  # (place, term) -> the local holding an input expression's value
         loops = itertools.count()
-        for step in plan.steps:
+        for step in steps:
             fail = "return"
             if step.binder is not None:
                 depth = self.open_loop(step.binder, depth, next(loops))
@@ -195,7 +210,7 @@ class _Emitter:
                                  f"{self.const(guard_label(gd.fn, self.where), '_gl')}) is False): {fail}")
             for dc in step.demands:
                 self.demand(dc, depth, fail, evaluated)
-        btuple = "(" + "".join(self.vname(v) + ", " for v in plan.variables) + ")"
+        btuple = "(" + "".join(self.vname(v) + ", " for v in variables) + ")"
         if mode is Mode.EXPLORE:
             self.firing(depth, mode, evaluated)
             self.emit(depth, f"yield (_T, {btuple}), tuple(K)")
@@ -414,7 +429,11 @@ class _Emitter:
             if isinstance(term, Pattern):
                 val = self.value_code(term)
                 if timed:
-                    self.emit(depth, f"_sub_t({d}, {val}, {k})")
+                    if not isinstance(term, Var):
+                        v = self.tmp("_v")
+                        self.emit(depth, f"{v} = {val}")
+                        val = v
+                    self.sub_timed_inline(d, val, k, depth)
                     continue
                 if not isinstance(term, Var):
                     v = self.tmp("_v")
@@ -454,7 +473,7 @@ class _Emitter:
                     self.emit(depth, f"if {self.not_member(val, member)}: "
                                      + self.raise_colour_error(val, eff, cs))
                 if timed:
-                    self.emit(depth, f"_put({d}, {val}, now + _tdelay + {self.delay_code(adelay)}, {k})")
+                    self.put_timed_inline(d, val, self.time_code(adelay), k, depth)
                 else:
                     self.add_inline(d, h, val, k, depth)
                 continue
@@ -464,7 +483,7 @@ class _Emitter:
             chk = member if self.check_colours else "None"
             if timed:
                 self.emit(depth, f"{helper}({d}, {r}, {k}, {chk}, {cs}, {eff.place_name!r}, {where!r}, "
-                                 f"now + _tdelay + {self.delay_code(adelay)})")
+                                 f"{self.time_code(adelay)})")
                 continue
             self.emit(depth, f"if isinstance({r}, _MSType):")
             v, n = self.tmp("_v"), self.tmp("_n")
@@ -486,12 +505,53 @@ class _Emitter:
         """Whether an output token of pattern *term* must be tested against its place's colour set."""
         if isinstance(term, Const):
             return False  # checked once, when the plan was made
+        return not self.known_within(term, place_cs)
+
+    def known_within(self, term: Any, cs: ColourSet) -> bool:
+        """Whether the value of pattern *term* is known to lie in *cs* from where its variables'
+        values come from (the colour sets of the binding): a variable bound from a place or a
+        component of one, enumerated, or a code-segment output tested against its declared
+        colour set; a tuple of such into a product, component by component."""
+        if isinstance(term, Const):
+            return term.value in cs
         if isinstance(term, Var):
-            if self.plan.code is not None and term.name in self.plan.code.outputs:
-                return True
+            code = self.plan.code
+            if code is not None and term.name in code.outputs:
+                ocs = code.output_colour_sets[code.outputs.index(term.name)]
+                return ocs is not None and self.check_colours and values_within(ocs, cs)
             src = self.plan.value_colour_set(term.name)
-            return src is None or not same_colour_set(src, place_cs)
-        return True
+            return src is not None and (same_colour_set(src, cs) or values_within(src, cs))
+        if isinstance(term, Tuple):
+            comps = product_components(cs)
+            return (comps is not None and len(comps) == len(term.items)
+                    and all(self.known_within(i, c) for i, c in zip(term.items, comps)))
+        return False
+
+    def time_code(self, adelay: Any) -> str:
+        """The timestamp of a token an output arc with delay *adelay* produces."""
+        d = self.delay_code(adelay)
+        if d == "0":
+            return "now + _tdelay"
+        return f"now + _tdelay + {d}"
+
+    def sub_timed_inline(self, d: str, val: str, k: int, depth: int) -> None:
+        """Take *k* tokens of value *val* (a name) from timed dict *d*, earliest first
+        (:func:`cpn.runtime.sub_timed`, inline)."""
+        o = self.tmp("_o")
+        self.emit(depth, f"{o} = {d}[{val}]")
+        self.emit(depth, f"if len({o}) > {k}: {d}[{val}] = {o}[{k}:]")
+        self.emit(depth, f"else: del {d}[{val}]")
+
+    def put_timed_inline(self, d: str, val: str, time: str, k: int, depth: int) -> None:
+        """Put *k* tokens of value *val* (a name) with timestamp *time* into timed dict *d*,
+        keeping its timestamps sorted (:func:`cpn.runtime.put_timed`, inline)."""
+        o, t = self.tmp("_o"), self.tmp("_tt")
+        new = f"({t},)" if k == 1 else f"({t},) * {k}"
+        self.emit(depth, f"{t} = {time}")
+        self.emit(depth, f"{o} = {d}.get({val})")
+        self.emit(depth, f"if {o} is None: {d}[{val}] = {new}")
+        self.emit(depth, f"elif {o}[-1] <= {t}: {d}[{val}] = {o} + {new}")
+        self.emit(depth, f"else: {d}[{val}] = tuple(sorted({o} + {new}))")
 
     def sub_inline(self, d: str, h: str, val: str, k: Any, depth: int) -> None:
         o = self.tmp("_o")

@@ -308,6 +308,10 @@ def ms(*values: Any) -> MultiSet:
     return MultiSet._make(d)
 
 
+_set_h = MultiSet.__dict__["_h"].__set__  # the slot itself, under TimedMultiSet's lazy property
+_get_h = MultiSet.__dict__["_h"].__get__
+
+
 class TimedMultiSet(MultiSet):
     """An immutable multiset of timed tokens.
 
@@ -318,6 +322,35 @@ class TimedMultiSet(MultiSet):
     """
 
     __slots__ = ()
+
+    # The hash is the same sum of well-mixed item hashes as ever, but made the
+    # first time it is asked for (``hash``, ``==``, a state store's ``_h``): a
+    # simulation step builds a timed multiset per written place and most are
+    # never hashed.  The ``_h`` slot holds None until then.
+    @classmethod
+    def _make(cls, d: dict, h: int | None = None) -> "TimedMultiSet":  # type: ignore[override]
+        """Wrap a dict of sorted timestamp tuples without copying or checking (engine use);
+        its hash is computed when first needed unless *h* is given."""
+        m = object.__new__(cls)
+        m._d = d
+        _set_h(m, h)
+        m._n = None
+        return m
+
+    @property  # type: ignore[override]
+    def _h(self) -> int:
+        h = _get_h(self)
+        if h is None:
+            h = _timed_items_hash(self._d)
+            _set_h(self, h)
+        return h
+
+    @_h.setter
+    def _h(self, h: int) -> None:
+        _set_h(self, h)
+
+    def __hash__(self) -> int:
+        return self._h
 
     def __new__(cls, tokens: Iterable[tuple[Any, float]] | None = None) -> "TimedMultiSet":
         d: dict = {}

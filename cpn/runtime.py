@@ -238,6 +238,15 @@ class IntOrStrSet(frozenset):
 
 
 def add_expr(d: dict, r: Any, k: int, member: Any, cs: ColourSet, place: str, where: str, t: Any) -> None:
+    if r.__class__ is MultiSet:  # the common case first: ms(...) or empty
+        for v, n in r._d.items():
+            if member is not None and v not in member:
+                raise colour_error(v, place, where, cs)
+            if t is None:
+                d[v] = d.get(v, 0) + n * k
+            else:
+                put_timed(d, v, t, n * k)
+        return
     if isinstance(r, TimedMultiSet):
         items = [(v, ts) for v, ts in r.timed_items()]
         for v, ts in items:

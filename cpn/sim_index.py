@@ -14,15 +14,16 @@ matrix, :attr:`cpn.state.TransitionInstance.reads` / ``writes``):
   (bound by no input arc) that neither the guard nor an input-arc
   expression uses -- CPN ML's ``discrete``/``ran()`` modelled as a free
   variable, e.g. the 10 x 51 outcomes of the timed protocol's transmissions
-  -- cannot change whether or when a binding is enabled.  The enabled
-  bindings are then *prefix x product*: the bindings of the input arcs and
-  guard (enumerated by a second compiled transition without output arcs,
-  code segment or delay, :func:`cpn.compiler.compile_transition` itself),
-  each followed by every combination of those free variables, in the order
-  the full enumeration yields them.  The simulator counts them (``len(prefixes)
-  * mult``) and picks the *k*-th (``prefixes[k // mult] + combos[k % mult]``)
-  without listing them: the same binding element for the same random number
-  as the full list.
+  -- cannot change whether or when a binding is enabled.  The binding plan
+  (:meth:`cpn.Net.binding_plan`) enumerates such variables last, in loops
+  with no check after them (its ``occurrence_enumerations``), so the enabled
+  bindings are *prefix x product*: the prefixes its generated ``prefix``
+  function yields (:attr:`cpn.emit.Mode.PREFIX`: the same loops, cut before
+  those), each followed by every combination of those free variables, in
+  the order the full enumeration yields them.  The simulator counts them
+  (``len(prefixes) * mult``) and picks the *k*-th (``prefixes[k // mult] +
+  combos[k % mult]``) without listing them: the same binding element for the
+  same random number as the full list.
 
 The index is cached per net (weakly: it goes with the net).
 
@@ -44,10 +45,6 @@ import weakref
 from collections.abc import Callable
 from typing import Any
 
-from .compiler import compile_transition
-from .errors import CPNError
-from .flatten import FlatTransition
-from .inscriptions import Pattern, Var, parameters, term_list
 
 __all__ = ["DependencyIndex", "EnumPlan", "dependency_index"]
 
@@ -123,55 +120,21 @@ def _full(net: Any, j: int) -> EnumPlan:
 
 
 def _plan(net: Any, j: int) -> EnumPlan:
-    """The factorised plan of transition *j*, or its own enumeration when there is
-    nothing to factor out (or the factorisation cannot be shown to agree)."""
-    ti = net.transitions[j]
-    flat = getattr(net, "_flat", None)
-    if flat is None or not ti.variables:
+    """The factorised plan of transition *j* (read from its binding plan), or its own
+    enumeration when there is nothing to factor out or too many combinations."""
+    comp = net._compiled[j]
+    if comp.constant is not None or not comp.variables:
         return _full(net, j)
-    ft = flat.transitions[j]
-    decl = ft.decl
-    in_terms = [term for arc in ft.arcs if arc.kind == "in" for k, term in term_list(arc.inscription) if k]
-    bound = {v for term in in_terms if isinstance(term, Pattern) for v in term.variables()}
-    enabling: set[str] = set()
-    for gd in decl.guard:
-        enabling.update(parameters(gd))
-    for term in in_terms:
-        if not isinstance(term, Pattern):
-            enabling.update(parameters(term))
-    variables = ti.variables
-    cut = len(variables)
-    while cut > 0 and variables[cut - 1] not in bound and variables[cut - 1] not in enabling:
-        cut -= 1
-    extra = variables[cut:]
-    if not extra:
-        return _full(net, j)
-    css = ti.colour_sets[cut:]
-    if any(cs is None or not cs.is_finite for cs in css):
+    free = comp.plan.occurrence_enumerations
+    if not free:
         return _full(net, j)
     size = 1
-    for cs in css:
-        size *= cs.size
+    for e in free:
+        size *= e.colour_set.size
     if size > MAX_COMBOS or size < 1:
         return _full(net, j)
-    combos = tuple(itertools.product(*(tuple(cs.all()) for cs in css)))
-    # the prefix enumeration: the same transition without what only occurrences use
-    shadow_decl = dataclasses.replace(decl, code=None, outputs=(), delay=0)
-    shadow = FlatTransition(ft.index, ft.name, shadow_decl, ft.module, ft.instance,
-                            [a for a in ft.arcs if a.kind in ("in", "inhibitor")])
-    scope = {v: Var(v, cs) for v, cs in zip(variables, ti.colour_sets) if cs is not None}
-    try:
-        comp = compile_transition(flat, shadow, scope, net._check_colours, net.is_timed)
-        if comp.variables != variables[:cut]:
-            return _full(net, j)
-        plan = EnumPlan(comp.enum, len(combos), combos, tuple(extra))
-        # a check on the initial marking: the factorised list is the full one
-        m0 = net.initial_state.marking
-        if list(expand(plan, m0, net.is_timed)) != list(net._compiled[j].enum(m0)):
-            return _full(net, j)
-    except CPNError:
-        return _full(net, j)
-    return plan
+    combos = tuple(itertools.product(*(tuple(e.colour_set.all()) for e in free)))
+    return EnumPlan(comp.prefix, len(combos), combos, tuple(e.variable for e in free))
 
 
 def expand(plan: EnumPlan, marking: tuple, timed: bool) -> Any:

@@ -47,7 +47,7 @@ from typing import Any
 import numpy as np
 
 from .errors import CPNError
-from .inscriptions import Pattern, Tuple, Var, parameters, term_list
+from .inscriptions import Pattern, Tuple, Var, parameters
 from .multiset import MultiSet
 
 __all__ = ["KernelNet", "KernelState", "kernel_net", "NotSimulable"]
@@ -158,7 +158,6 @@ class KernelNet:
         ntr = len(net.transitions)
         index = u._slot_index
         place_lo = [int(x) for x in u.place_lo]
-        flat = net._flat
         # transitions and groups
         tr_of = np.array([be.transition.index for be in labels], dtype=np.int64)
         tr_lo = np.zeros(ntr, dtype=np.int64)
@@ -186,14 +185,14 @@ class KernelNet:
             j = t.index
             info = per_tr.get(j)
             if info is None:
-                info = per_tr[j] = self._transition_info(net, flat.transitions[j], t)
-            ins, outs, resets, written, matchers, free_sizes, free_index, decl = info
+                info = per_tr[j] = self._transition_info(net, t)
+            ins, outs, resets, written, matchers, free_sizes, free_index, code = info
             binding = dict(zip(t.variables, be.values))
             try:
-                if decl.code is not None:
-                    res = decl.code(*[binding[p] for p in parameters(decl.code)])
-                    if decl.outputs:
-                        binding.update(zip(decl.outputs, _code_out(res, tuple(decl.outputs), t.name)))
+                if code is not None:
+                    res = code.fn(*[binding[p] for p in code.inputs])
+                    if code.outputs:
+                        binding.update(zip(code.outputs, _code_out(res, code.outputs, t.name)))
                 for p in sorted(set(ins) | set(outs) | resets):
                     if p not in written:
                         continue
@@ -258,41 +257,20 @@ class KernelNet:
         self.memo: dict = {}  # (place, ordered counters, counts) -> MultiSet (immutable: shared)
 
     @staticmethod
-    def _transition_info(net: Any, ft: Any, t: Any) -> tuple:
-        """The arcs of a transition as the compiler reads them, and its binding plan's matchers."""
-        ins: dict[int, list] = {}
-        outs: dict[int, list] = {}
-        resets: set[int] = set()
-        for arc in ft.arcs:
-            if arc.kind == "in":
-                for k, term in term_list(arc.inscription):
-                    if k:
-                        ins.setdefault(arc.place, []).append((k, term))
-            elif arc.kind == "out":
-                for k, term in term_list(arc.inscription):
-                    if k:
-                        outs.setdefault(arc.place, []).append((k, term))
-            elif arc.kind == "reset":
-                resets.add(arc.place)
-        bound: list[str] = []
-        matchers: list[tuple[int, Any]] = []
-        for p, terms in ins.items():
-            for _, term in terms:
-                if isinstance(term, (Var, Tuple)):
-                    new = [v for v in term.variables() if v not in bound]
-                    if new:
-                        matchers.append((p, term))
-                        bound.extend(new)
-        if tuple(bound) != t.variables[:len(bound)]:
-            raise NotSimulable(f"transition {t.name}: its variables {t.variables} do not start with the "
-                               f"matched ones {tuple(bound)}")
-        css = t.colour_sets[len(bound):]
-        if any(cs is None for cs in css):
-            raise NotSimulable(f"transition {t.name}: a free variable without a colour set")
+    def _transition_info(net: Any, t: Any) -> tuple:
+        """What the kernel needs of a transition, read from its binding plan: its input and
+        output terms per place (in the plan's order), the places reset and written, its
+        matchers' ``(place, pattern)`` and the sizes and value indexes of its enumerated
+        variables (the last of its variables, in loop order)."""
+        plan = net._compiled[t.index].plan
+        ins = {p: terms for p, terms in plan.inputs}
+        outs = {p: tuple((k, term) for k, term, _ in terms) for p, terms in plan.outputs}
+        resets = {e.place for e in plan.effects if e.reset}
+        matchers = [(m.place, m.pattern) for m in plan.matchers]
+        css = [e.colour_set for e in plan.enumerations]
         free_sizes = [cs.size for cs in css]
         free_index = [{v: i for i, v in enumerate(cs.all())} for cs in css]
-        written = net._compiled[t.index].writes
-        return ins, outs, resets, written, matchers, free_sizes, free_index, ft.decl
+        return ins, outs, resets, plan.written, matchers, free_sizes, free_index, plan.code
 
 
 class KernelState:
