@@ -989,3 +989,42 @@ def product_components(cs: ColourSet) -> tuple[ColourSet, ...] | None:
     while isinstance(cs, _Alias):
         cs = cs.base
     return cs.components if isinstance(cs, _Product) else None
+
+
+def membership_code(cs: ColourSet, v: str, fallback: str) -> str | None:
+    """Python source of a test equivalent to ``v in cs`` (*v* a local name) for the simple
+    colour sets -- ints (with their bounds), strings, booleans, and products of those --
+    or None.  *fallback* is the source of the general test (``v in <the colour set>``),
+    used for a value of a product colour set that is not a plain tuple (a tuple
+    subclass may iterate differently).  The generated code inlines it.
+
+    >>> membership_code(integer("N", 1, None), "x", "")
+    '(isinstance(x, int) and x.__class__ is not bool and x >= 1)'
+    """
+    while isinstance(cs, _Alias):
+        cs = cs.base
+    t = type(cs)
+    if t is _String:
+        return f"isinstance({v}, str)"
+    if t is _Bool:
+        return f"isinstance({v}, bool)"
+    if t is _Int:
+        parts = [f"isinstance({v}, int)", f"{v}.__class__ is not bool"]
+        if cs.lo is not None:  # type: ignore[attr-defined]
+            parts.append(f"{v} >= {cs.lo!r}")  # type: ignore[attr-defined]
+        if cs.hi is not None:  # type: ignore[attr-defined]
+            parts.append(f"{v} <= {cs.hi!r}")  # type: ignore[attr-defined]
+        return "(" + " and ".join(parts) + ")"
+    if t is _Product:
+        comps = []
+        for i, c in enumerate(cs.components):  # type: ignore[attr-defined]
+            if isinstance(c, _Product):
+                return None
+            code = membership_code(c, f"{v}[{i}]", "")
+            if code is None:
+                return None
+            comps.append(code)
+        n = len(comps)
+        return (f"(({v}.__class__ is tuple and len({v}) == {n} and {' and '.join(comps)}) "
+                f"if {v}.__class__ is tuple else {fallback})")
+    return None

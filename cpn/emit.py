@@ -9,7 +9,8 @@ One transition instance's functions, each chosen by a :class:`Mode`:
   ``return``) when it fails;
 * ``apply(M, b, now)`` (:attr:`Mode.APPLY`) returns the marking tuple after
   binding *b* occurs: the code segment, then the plan's effects, one new
-  multiset per written place (its hash updated, not recomputed);
+  multiset per written place (untimed: its hash updated, not recomputed;
+  timed: its hash made when first asked for);
 * ``succ(M)`` (:attr:`Mode.SUCC`, untimed nets) is the enumeration fused with
   firing, yielding ``(binding element, state)``;
 * ``explore(I, X, M, PK)`` (:attr:`Mode.EXPLORE`, untimed nets) is fused too
@@ -36,13 +37,13 @@ from collections.abc import Callable
 from typing import Any
 
 from .binding_plan import BindingPlan, DemandCheck, Enumeration, Matcher, PlaceEffect, component_colour_set
-from .colours import ColourSet, product_components, values_within
+from .colours import ColourSet, membership_code, product_components, values_within
 from .errors import CPNError, InscriptionError
 from .flatten import same_colour_set
 from .inscriptions import NOW, Const, Pattern, Tuple, Var, parameters
 from .multiset import MultiSet, TimedMultiSet, _items_hash, _token_memo, token_hash
 from .runtime import (
-    IntOrStrSet, add_demand, add_expr, add_untimed, code_out, colour_error, covers, delay_error, explain,
+    FastMember, IntOrStrSet, add_demand, add_expr, add_untimed, code_out, colour_error, covers, delay_error, explain,
     guard_bool, guard_label, in_context, input_in_colour_set, is_number, member_test, nonneg, output_error,
     put_timed, ready_time, sub_expr, sub_timed,
 )
@@ -151,6 +152,10 @@ class _Emitter:
     def not_member(self, val: str, member: str) -> str:
         """Code for "*val* is not in the colour set held in constant *member*"."""
         container = self.ns[member]
+        if isinstance(container, FastMember):  # the colour set's test, inline
+            code = membership_code(container.cs, val, f"{val} in {self.const(container.cs, '_cs')}")
+            if code is not None:
+                return f"not {code}"
         if isinstance(container, IntOrStrSet) and container.ints:
             return f"({val} not in {member} or {val}.__class__ is bool or {val}.__class__ is float)"
         return f"{val} not in {member}"
@@ -409,7 +414,9 @@ class _Emitter:
             self.takes(eff, d, h, depth, evaluated)
         self.gives(eff, d, h, depth)
         if timed:
-            self.emit(depth, f"L[{pidx}] = _TMS({d})")
+            m = self.tmp("_ms")  # its hash is made when first asked for (TimedMultiSet._h)
+            self.emit(depth, f"{m} = _onew(_TMSType); {m}._d = {d}; {m}._n = None")
+            self.emit(depth, f"L[{pidx}] = {m}")
         elif memo:
             self.emit(depth, f"{mj} = _I{pidx}({d}, {h})")
             self.emit(depth, f"if len(_X{pidx}) >= {MEMO_LIMIT}: _X{pidx}.clear()")
@@ -482,8 +489,14 @@ class _Emitter:
             helper = self.const(add_expr, "_ae")
             chk = member if self.check_colours else "None"
             if timed:
-                self.emit(depth, f"{helper}({d}, {r}, {k}, {chk}, {cs}, {eff.place_name!r}, {where!r}, "
-                                 f"{self.time_code(adelay)})")
+                # a multiset through the helper; a single value (the common case) inline
+                self.emit(depth, f"if isinstance({r}, _MSType):")
+                self.emit(depth + 1, f"{helper}({d}, {r}, {k}, {chk}, {cs}, {eff.place_name!r}, {where!r}, "
+                                     f"{self.time_code(adelay)})")
+                self.emit(depth, "else:")
+                if self.check_colours:
+                    self.emit(depth + 1, f"if {self.not_member(r, member)}: " + self.raise_colour_error(r, eff, cs))
+                self.put_timed_inline(d, r, self.time_code(adelay), k, depth + 1)
                 continue
             self.emit(depth, f"if isinstance({r}, _MSType):")
             v, n = self.tmp("_v"), self.tmp("_n")

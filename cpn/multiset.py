@@ -326,7 +326,7 @@ class TimedMultiSet(MultiSet):
     # The hash is the same sum of well-mixed item hashes as ever, but made the
     # first time it is asked for (``hash``, ``==``, a state store's ``_h``): a
     # simulation step builds a timed multiset per written place and most are
-    # never hashed.  The ``_h`` slot holds None until then.
+    # never hashed.  The ``_h`` slot holds None (or is unset) until then.
     @classmethod
     def _make(cls, d: dict, h: int | None = None) -> "TimedMultiSet":  # type: ignore[override]
         """Wrap a dict of sorted timestamp tuples without copying or checking (engine use);
@@ -339,7 +339,10 @@ class TimedMultiSet(MultiSet):
 
     @property  # type: ignore[override]
     def _h(self) -> int:
-        h = _get_h(self)
+        try:
+            h = _get_h(self)
+        except AttributeError:  # made by generated code, which leaves the slot unset
+            h = None
         if h is None:
             h = _timed_items_hash(self._d)
             _set_h(self, h)

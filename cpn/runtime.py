@@ -15,7 +15,7 @@ import re
 from collections.abc import Callable
 from typing import Any
 
-from .colours import ENUMERATION_LIMIT, ColourSet
+from .colours import ENUMERATION_LIMIT, ColourSet, membership_code
 from .errors import CPNError, ColourError, InscriptionError
 from .multiset import MultiSet, TimedMultiSet
 
@@ -223,7 +223,22 @@ def member_test(cs: ColourSet) -> Any:
                 return IntOrStrSet(values)
     except TypeError:  # unhashable values
         pass
+    code = membership_code(cs, "v", "v in cs")
+    if code is not None:
+        return fast_member(cs, code)
     return cs
+
+
+class FastMember:
+    """``v in it`` is ``v in cs``, by the test :func:`cpn.colours.membership_code` writes
+    for a simple colour set (one call instead of the colour set's layers); the
+    generated code inlines :attr:`code` (written in terms of ``v`` and ``cs``)."""
+
+    __slots__ = ("cs", "code")
+
+    def __init__(self, cs: ColourSet, code: str) -> None:
+        self.cs = cs
+        self.code = code
 
 
 class IntOrStrSet(frozenset):
@@ -235,6 +250,14 @@ class IntOrStrSet(frozenset):
     @property
     def ints(self) -> bool:
         return any(isinstance(v, int) for v in self)
+
+
+def fast_member(cs: ColourSet, code: str) -> FastMember:
+    """A :class:`FastMember` of its own class (``__contains__`` is looked up on the type)."""
+    ns: dict = {"cs": cs}
+    exec(f"def __contains__(self, v):\n    return {code}\n", ns)  # noqa: S102 -- source made from the colour set
+    cls = type("FastMember", (FastMember,), {"__slots__": (), "__contains__": ns["__contains__"]})
+    return cls(cs, code)
 
 
 def add_expr(d: dict, r: Any, k: int, member: Any, cs: ColourSet, place: str, where: str, t: Any) -> None:

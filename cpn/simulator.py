@@ -677,6 +677,7 @@ class Simulator:
         ent: list[list] = []
         cnt: list[int] = []
         minrt: list[Any] = []
+        maxrt: list[Any] = []
         active: list[int] = []
         for j, plan in enumerate(ix.plans):
             lst = list(plan.enum(marking))
@@ -684,9 +685,10 @@ class Simulator:
             cnt.append(len(lst) * plan.mult)
             if timed:
                 minrt.append(min(rt for _, rt in lst) if lst else None)
+                maxrt.append(max(rt for _, rt in lst) if lst else None)
             if lst:
                 active.append(j)
-        pc = (ent, cnt, minrt, active, [sum(cnt)])
+        pc = (ent, cnt, minrt, maxrt, active, [sum(cnt)])
         self._pcache, self._pcache_marking = pc, marking
         return pc
 
@@ -716,10 +718,11 @@ class Simulator:
             return 0, "until", None
         m = state.marking
         pc = self._pcache if self._pcache_marking is m else self._prefresh(m)
-        ent, cnt, minrt, active, tot = pc
+        ent, cnt, minrt, maxrt, active, tot = pc
         total = tot[0]
         reason, bp = "steps", None
         BE = BindingElement
+        tnew = tuple.__new__
         first = self.steps
         be = None
         ok = False
@@ -747,21 +750,19 @@ class Simulator:
                     if ngroups > 1 and len(ready) > 1:
                         best = min([prio[j] for j in ready])
                         ready = [j for j in ready if prio[j] == best]
-                    lists = []
+                    # the bindings ready at t, counted; listed for the chosen instance only
+                    # (all of an instance's prefixes are ready when its latest one is)
                     counts = []
                     for j in ready:
                         lst = ent[j]
-                        if len(lst) > 1:
-                            lst = [b for b, rt in lst if rt <= t]
+                        if len(lst) == 1 or maxrt[j] <= t:
+                            counts.append(len(lst) * mults[j])
                         else:
-                            lst = [lst[0][0]]
-                        lists.append(lst)
-                        counts.append(len(lst) * mults[j])
+                            counts.append(sum([1 for _, rt in lst if rt <= t]) * mults[j])
                     if by_transition or len(ready) == 1:
                         i = int(rnd() * len(ready))
                         j = ready[i]
                         k = int(rnd() * counts[i])
-                        lst = lists[i]
                     else:
                         r = int(rnd() * sum(counts))
                         for i, j in enumerate(ready):
@@ -769,13 +770,17 @@ class Simulator:
                                 break
                             r -= counts[i]
                         k = r
-                        lst = lists[i]
+                    lst = ent[j]
                     cb = combos[j]
-                    if cb is None:
-                        b = lst[k]
-                    else:
+                    if cb is not None:
                         mu = mults[j]
-                        b = lst[k // mu] + cb[k % mu]
+                        k, kc = divmod(k, mu)
+                    if len(lst) == 1 or maxrt[j] <= t:
+                        b = lst[k][0]
+                    else:
+                        b = [b for b, rt in lst if rt <= t][k]
+                    if cb is not None:
+                        b = b + cb[kc]
                 else:
                     t = 0
                     if not active:
@@ -820,14 +825,19 @@ class Simulator:
                     cnt[a] = c
                     total += c - old
                     if timed and lst:
-                        minrt[a] = min([rt for _, rt in lst]) if len(lst) > 1 else lst[0][1]
+                        if len(lst) > 1:
+                            rts = [rt for _, rt in lst]
+                            minrt[a] = min(rts)
+                            maxrt[a] = max(rts)
+                        else:
+                            minrt[a] = maxrt[a] = lst[0][1]
                     if not old:
                         if c:
                             insort(active, a)
                     elif not c:
                         active.remove(a)
-                state = State(m, t)
-                be = BE(trs[j], b)
+                state = tnew(State, (m, t))  # State(m, t), BindingElement(...) without their __new__
+                be = tnew(BE, (trs[j], b))
                 done += 1
                 if log is not None:
                     log.append(LogEntry(first + done, t, be))
