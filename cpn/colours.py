@@ -960,3 +960,79 @@ REAL = real()
 STRING = string()
 #: CPN ML's ``TIME``: model times, the integers from 0
 TIME = integer("TIME", 0)
+
+
+def values_within(a: ColourSet, b: ColourSet) -> bool:
+    """Whether every value of colour set *a* is, by the two definitions, a value of *b*
+    (``False`` when that cannot be told without testing values).  Time does not matter:
+    ``INT`` and ``INT timed`` hold the same values.  The code generator uses it to leave
+    out membership tests of produced tokens whose values are known to lie in *a*.
+
+    >>> values_within(integer("A", 1, 3), integer("B", timed=True)), values_within(integer("B"), integer("A", 1, 3))
+    (True, False)
+    >>> values_within(product("P", integer("I"), string("S")), product("Q", integer("J", timed=True), string("T")))
+    True
+    """
+    while isinstance(a, _Alias):
+        a = a.base
+    while isinstance(b, _Alias):
+        b = b.base
+    if a is b:
+        return True
+    if type(a) is not type(b):
+        return False
+    if type(a) in (_Unit, _Bool, _Real, _String):
+        return True
+    if type(a) is _Int:
+        return ((b.lo is None or (a.lo is not None and a.lo >= b.lo))  # type: ignore[attr-defined]
+                and (b.hi is None or (a.hi is not None and a.hi <= b.hi)))  # type: ignore[attr-defined]
+    if type(a) is _Product:
+        ca, cb = a.components, b.components  # type: ignore[attr-defined]
+        return len(ca) == len(cb) and all(values_within(x, y) for x, y in zip(ca, cb))
+    return False
+
+
+def product_components(cs: ColourSet) -> tuple[ColourSet, ...] | None:
+    """The components of product colour set *cs* (through aliases), or None when it is no product."""
+    while isinstance(cs, _Alias):
+        cs = cs.base
+    return cs.components if isinstance(cs, _Product) else None
+
+
+def membership_code(cs: ColourSet, v: str, fallback: str) -> str | None:
+    """Python source of a test equivalent to ``v in cs`` (*v* a local name) for the simple
+    colour sets -- ints (with their bounds), strings, booleans, and products of those --
+    or None.  *fallback* is the source of the general test (``v in <the colour set>``),
+    used for a value of a product colour set that is not a plain tuple (a tuple
+    subclass may iterate differently).  The generated code inlines it.
+
+    >>> membership_code(integer("N", 1, None), "x", "")
+    '(isinstance(x, int) and x.__class__ is not bool and x >= 1)'
+    """
+    while isinstance(cs, _Alias):
+        cs = cs.base
+    t = type(cs)
+    if t is _String:
+        return f"isinstance({v}, str)"
+    if t is _Bool:
+        return f"isinstance({v}, bool)"
+    if t is _Int:
+        parts = [f"isinstance({v}, int)", f"{v}.__class__ is not bool"]
+        if cs.lo is not None:  # type: ignore[attr-defined]
+            parts.append(f"{v} >= {cs.lo!r}")  # type: ignore[attr-defined]
+        if cs.hi is not None:  # type: ignore[attr-defined]
+            parts.append(f"{v} <= {cs.hi!r}")  # type: ignore[attr-defined]
+        return "(" + " and ".join(parts) + ")"
+    if t is _Product:
+        comps = []
+        for i, c in enumerate(cs.components):  # type: ignore[attr-defined]
+            if isinstance(c, _Product):
+                return None
+            code = membership_code(c, f"{v}[{i}]", "")
+            if code is None:
+                return None
+            comps.append(code)
+        n = len(comps)
+        return (f"(({v}.__class__ is tuple and len({v}) == {n} and {' and '.join(comps)}) "
+                f"if {v}.__class__ is tuple else {fallback})")
+    return None
