@@ -171,6 +171,7 @@ def _run(counts, stamps, clock, enabled, en_list, en_pos, en_cnt, grp_cnt, mark,
     """Up to *steps* steps; returns ``(done, status)``: 0 steps done, 1 dead, 2 stopped
     after a step of a transition with ``stop_tr``.  ``trace[i]`` is the unfolded
     binding element of step *i*."""
+    # Long by design: the numba hot loop: choice, firing and dependency updates in one function so that nothing escapes to the heap.
     ngroups = len(grp_ptr) - 1
     done = 0
     cl = clock[0]

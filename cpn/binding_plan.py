@@ -50,6 +50,8 @@ binding plan of transition Phil'Take 1, variables (p)
     Phil'Eat 1: gives p
 """
 
+# Long by design: the plan's data classes and the one function that builds them, with every refusal of a model in it.
+
 from __future__ import annotations
 
 from collections.abc import Callable

@@ -29,6 +29,8 @@ One transition instance's functions, each chosen by a :class:`Mode`:
 :func:`generate` writes all of them and compiles them into one namespace.
 """
 
+# Long by design: one emitter per part of a binding plan, shared by the modes; split by mode, each mode would repeat them.
+
 from __future__ import annotations
 
 import enum

@@ -132,6 +132,7 @@ class KernelNet:
     """A net's unfolding with the simulator's index, sequences and keys (see the module docstring)."""
 
     def __init__(self, net: Any) -> None:
+        # Long by design: one pass over the unfolding that builds every array the kernel reads; its steps share the per-element maps.
         from .randomness import random_source
         from .unfold import NotUnfoldable, unfold
         from .runtime import code_out as _code_out

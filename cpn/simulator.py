@@ -87,6 +87,8 @@ True
 5
 """
 
+# Long by design: the Simulator keeps its interchangeable loops (the reference, the Python path on the dependency index, the hand-over to the kernel) side by side, so that their equal choices can be read against each other.
+
 from __future__ import annotations
 
 from bisect import insort as _insort
@@ -549,6 +551,7 @@ class Simulator:
     def _loop_reference(self, steps: int | None, until: Any) -> tuple[int, str, str | None]:
         """The simulator before the dependency index (``backend="reference"``): kept as
         the reference the faster paths are tested against, and for the benchmark."""
+        # Long by design: the reference loop, kept as it was so that the faster paths are checked against it step for step.
         net = self.net
         comp = net._compiled
         trs = net.transitions
@@ -693,6 +696,7 @@ class Simulator:
         return pc
 
     def _loop_python(self, steps: int | None, until: Any) -> tuple[int, str, str | None]:
+        # Long by design: the Python path's hot loop, inlined so that a step costs no extra calls.
         net = self.net
         ix = self._index
         comp = net._compiled
