@@ -203,9 +203,12 @@ def _long_without_reason() -> list[str]:
     for mod, (path, _) in _modules().items():
         text = path.read_text()
         lines = text.splitlines()
-        if len(lines) > MODULE_LINES and REASON not in "\n".join(lines[:80]):
+        tree = ast.parse(text)
+        doc = tree.body[0] if tree.body and isinstance(tree.body[0], ast.Expr) else None
+        top = (doc.end_lineno if doc is not None else 0) + 5  # the reason: just after the module docstring
+        if len(lines) > MODULE_LINES and REASON not in "\n".join(lines[:top]):
             out.append(f"{path.relative_to(ROOT)}: {len(lines)} lines")
-        for node in ast.walk(ast.parse(text)):
+        for node in ast.walk(tree):
             if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
                 n = node.end_lineno - node.lineno + 1
                 first = node.body[0]
