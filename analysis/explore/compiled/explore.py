@@ -65,6 +65,13 @@ class CompiledExplorer:
         self.counts = np.array([1, 0, 0, 0], dtype=np.int64)  # next node, states, arcs, elements
         self.info = np.zeros(2, dtype=np.int64)
         self.widenings = 0
+        # partitions (see :meth:`partition`): one by default, and empty outbox arrays
+        self.nparts, self.me = 1, 0
+        self.own_r = np.zeros(0, dtype=np.uint64)
+        self.own_d = np.zeros(0, dtype=np.uint64)
+        self.out_rows = np.zeros((0, self.layout.nwords), dtype=np.uint64)
+        self.out_owner = np.zeros(0, dtype=np.int64)
+        self.out_n = np.zeros(1, dtype=np.int64)
         self._net_arrays()
 
     # -- the unfolding in the layout's terms ------------------------------------
@@ -90,7 +97,19 @@ class CompiledExplorer:
             self._group_of, u.pre_ptr, *self._pre, u.eff_ptr, *self._eff,
             u.inh_ptr, u.inh_lo, u.inh_hi, self._inh_weight, u.rst_ptr, u.rst_lo, u.rst_hi,
             lay.word, lay.shift, lay.mask, *self._triggers,
-            limit_nodes, limit_arcs, batch, self.info)
+            limit_nodes, limit_arcs, batch, self.info,
+            self.nparts, self.me, self.own_r, self.own_d, self.out_rows, self.out_owner, self.out_n)
+
+    def partition(self, nparts: int, me: int) -> None:
+        """Explore as partition *me* of *nparts*: successors owned by another
+        partition go to the outbox (``out_rows[:out_n[0]]``, their owners in
+        ``out_owner``) instead of the table (see :mod:`.partition`)."""
+        from .partition import owner_arrays
+
+        self.nparts, self.me = nparts, me
+        self.own_r, self.own_d = owner_arrays(self.u)
+        self.out_rows = np.zeros((max(1024, 4 * self.u.num_transitions), self.layout.nwords), dtype=np.uint64)
+        self.out_owner = np.zeros(self.out_rows.shape[0], dtype=np.int64)
 
     # -- growing ------------------------------------------------------------------
     def _grow(self) -> None:
@@ -106,6 +125,22 @@ class CompiledExplorer:
             cap = max(2 * len(self.arc_dst), arcs + U)
             self.arc_dst = _resized(self.arc_dst, cap)
             self.arc_bid = _resized(self.arc_bid, cap)
+        if (n + U + 1) * 4 > len(self.table) * 3:
+            self._rehash(_pow2((n + U + 1) * 2))
+        if self.nparts > 1 and int(self.out_n[0]) + U > self.out_rows.shape[0]:
+            cap = max(2 * self.out_rows.shape[0], int(self.out_n[0]) + U)
+            self.out_rows = _resized(self.out_rows, cap)
+            self.out_owner = _resized(self.out_owner, cap)
+
+    def reserve(self, rows: int) -> None:
+        """Room for *rows* more nodes (rows and table) besides a node's worst case."""
+        U = self.u.num_transitions
+        n = int(self.counts[1]) + rows
+        if n + U + 2 > self.states.shape[0]:
+            cap = max(2 * self.states.shape[0], n + U + 2)
+            self.states = _resized(self.states, cap)
+            self.out_start = _resized(self.out_start, cap + 2)
+            self.parent_arc = _resized(self.parent_arc, cap + 2)
         if (n + U + 1) * 4 > len(self.table) * 3:
             self._rehash(_pow2((n + U + 1) * 2))
 
@@ -131,10 +166,19 @@ class CompiledExplorer:
             raise CountOverflow(
                 f"place {self._slot_name(slot)} would hold {need} tokens, more than the compiled backend "
                 f"counts (2**63 - 1); backend='python' counts without bound") from None
+        self.relayout(new)
+
+    def relayout(self, new: Layout) -> None:
+        """Re-lay every stored row (and the outbox's) into the wider layout *new*."""
+        old = self.layout
         n = int(self.counts[1])
         states = np.zeros((self.states.shape[0], new.nwords), dtype=np.uint64)
         K.repack(self.states, n, old.word, old.shift, old.mask, states, new.word, new.shift)
         self.states = states
+        if self.nparts > 1:
+            out = np.zeros((self.out_rows.shape[0], new.nwords), dtype=np.uint64)
+            K.repack(self.out_rows, int(self.out_n[0]), old.word, old.shift, old.mask, out, new.word, new.shift)
+            self.out_rows = out
         self.layout = new
         self._net_arrays()
         self._rehash(len(self.table))

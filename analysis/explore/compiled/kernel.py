@@ -106,13 +106,79 @@ def _unlink(states, nwords, table, r):
     table[i, nwords] = 0
 
 
+@njit(cache=True, inline="always")
+def _row_lin(states, r, slot_word, slot_shift, slot_mask, own_r):
+    """The linear part of the owner hash of ``states[r]``: the sum of each
+    slot's count times its constant ``own_r[s]`` (wrapping, mod 2**64), so it
+    does not depend on the bit layout."""
+    lin = np.uint64(0)
+    for s in range(len(slot_word)):
+        lin += ((states[r, slot_word[s]] >> slot_shift[s]) & slot_mask[s]) * own_r[s]
+    return lin
+
+
+@njit(cache=True)
+def row_owners(states, n, slot_word, slot_shift, slot_mask, own_r, nparts, out):
+    """The partition (``0 .. nparts-1``) of rows ``0 .. n-1`` into *out*
+    (``mix(lin) mod nparts``; the same in every process and on every platform,
+    see :func:`analysis.explore.compiled.partition.owner_of_counts`)."""
+    for r in range(n):
+        out[r] = np.int64(_mix(_row_lin(states, r, slot_word, slot_shift, slot_mask, own_r)) % np.uint64(nparts))
+
+
+@njit(cache=True)
+def insert_rows(states, nwords, table, counts, rows, parent_arc):
+    """Find or add each of *rows* (packed in this layout) as a node, in order;
+    the new ones are appended (no parent arc).  The caller makes room first.
+    Returns how many were new."""
+    mask = np.uint64(len(table) - 1)
+    n_states = counts[1]
+    added = 0
+    for q in range(rows.shape[0]):
+        h = _hash_row(rows, q, nwords) & mask
+        found = False
+        while True:
+            n = table[h, nwords]
+            if n == 0:
+                break
+            same = True
+            for w in range(nwords):
+                if table[h, w] != rows[q, w]:
+                    same = False
+                    break
+            if same:
+                found = True
+                break
+            h = (h + np.uint64(1)) & mask
+        if found:
+            continue
+        for w in range(nwords):
+            states[n_states, w] = rows[q, w]
+            table[h, w] = rows[q, w]
+        table[h, nwords] = n_states + 1
+        parent_arc[n_states + 1] = 0
+        n_states += 1
+        added += 1
+    counts[1] = n_states
+    return added
+
+
+@njit(cache=True)
+def unlink_rows(states, nwords, table, lo, hi):
+    """Empty the table entries of rows ``hi-1`` down to ``lo`` (the newest first,
+    which restores a linear-probing table exactly)."""
+    for r in range(hi - 1, lo - 1, -1):
+        _unlink(states, nwords, table, r)
+
+
 @njit(cache=True)
 def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bid, rank, elems,
            group_of, pre_ptr, pre_word, pre_m, pre_t,
            eff_ptr, eff_word, eff_add, eff_sub, eff_m, eff_slot,
            inh_ptr, inh_lo, inh_hi, inh_weight, rst_ptr, rst_lo, rst_hi,
            slot_word, slot_shift, slot_mask, trig_ptr, trig_u, always_u, use_triggers,
-           limit_nodes, limit_arcs, max_nodes_in_batch, info):
+           limit_nodes, limit_arcs, max_nodes_in_batch, info,
+           nparts, me, own_r, own_d, out_rows, out_owner, out_n):
     """Expand nodes from ``counts[0]`` (the next node, from 1) on.
 
     ``counts`` = [next node, states, arcs, elements]; ``out_start[k]`` is the
@@ -136,6 +202,14 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
     shifted likewise, ``eff_m`` the field's mask; every increase fits its
     field's mask (the driver widens first).
 
+    Partitions (*nparts* > 1; the single-process run passes 1 and empty
+    arrays, and pays one test of a constant per node and per successor): a
+    successor whose owner (:func:`row_owners`; computed from the parent's
+    linear sum plus ``own_d[u]``, the firing's change to it, or in full when
+    ``own_d[u]`` is the flag 0 of a transition with resets) is not *me* is
+    not looked up: its row goes to ``out_rows[out_n[0]]`` with its owner in
+    ``out_owner``, and its arc's target is ``-(position + 1)``.
+
     Returns a status code; ``info[0]`` carries the slot of an overflow.
     """
     # Long by design: the compiled hot loop (numba): enabling, firing, hashing and the visited table in one function so that nothing escapes to the heap.
@@ -151,6 +225,11 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
     cand = np.empty(max(U, 1), dtype=np.int64)
     hs = np.empty(max(U, 1), dtype=np.uint64)
     cbits = np.zeros((U + 63) // 64 if use_triggers else 1, dtype=np.uint64)
+    parted = nparts > 1
+    own = np.ones(max(U, 1) if parted else 1, dtype=np.int64)  # 1: look up here; 0: to the outbox
+    unparts = np.uint64(max(nparts, 1))
+    n_out = out_n[0]
+    plin = np.uint64(0)
     done = 0
     status = BATCH
     while True:
@@ -162,6 +241,9 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
             break
         # room for the worst case: every unfolded transition gives a new node
         if n_states + U + 1 > cap_rows or n_arcs + U > cap_arcs or (n_states + U + 1) * 4 > len(table) * 3:
+            status = GROW
+            break
+        if parted and n_out + U > out_rows.shape[0]:
             status = GROW
             break
         cur = k - 1
@@ -218,6 +300,8 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
             ne += 1
         # -- fire each into a scratch row and hash it ---------------------------------
         stop = 0
+        if parted:
+            plin = _row_lin(states, cur, slot_word, slot_shift, slot_mask, own_r)
         for i in range(ne):
             u = cand[i]
             r = n_states + i
@@ -240,6 +324,15 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
                     states[r, w] -= eff_sub[j]
             if stop:
                 break
+            if parted:
+                d = own_d[u]
+                lin = plin + d if d else _row_lin(states, r, slot_word, slot_shift, slot_mask, own_r)
+                o = np.int64(_mix(lin) % unparts)
+                if o != me:
+                    own[i] = 0
+                    hs[i] = np.uint64(o)
+                    continue
+                own[i] = 1
             hs[i] = _hash_row(states, r, nwords) & tmask
         if stop:
             status = stop
@@ -247,18 +340,27 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
         # touch the table entries: independent reads the processor overlaps
         touch = np.uint64(0)
         for i in range(ne):
+            if parted and own[i] == 0:
+                continue
             touch += table[hs[i], nwords]
         info[1] = np.int64(touch & np.uint64(1))
         # -- find or add, in order ---------------------------------------------------
         s0 = n_states
         a0 = n_arcs
         e0 = n_elems
+        o0 = n_out
         for i in range(ne):
             u = cand[i]
             src = s0 + i
             h = hs[i]
             dst = 0
-            while True:
+            if parted and own[i] == 0:
+                for w in range(nwords):
+                    out_rows[n_out, w] = states[src, w]
+                out_owner[n_out] = np.int64(h)
+                n_out += 1
+                dst = -n_out
+            while dst == 0:
                 n = table[h, nwords]
                 if n == 0:
                     break
@@ -303,6 +405,7 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
                 parent_arc[r + 1] = 0
             n_states = s0
             n_arcs = a0
+            n_out = o0
             for e in range(e0, n_elems):
                 rank[elems[e]] = -1
             n_elems = e0
@@ -315,6 +418,7 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
     counts[1] = n_states
     counts[2] = n_arcs
     counts[3] = n_elems
+    out_n[0] = n_out
     return status
 
 

@@ -13,7 +13,7 @@ from typing import Any
 
 
 from .spec import ModelSpec, PartitionError
-from .worker import PartitionWorker
+from .worker import make_worker
 
 __all__ = ['Backend', 'InlineBackend', 'ProcessBackend', 'PartitionHost']
 
@@ -29,7 +29,8 @@ class Backend:
     name = "backend"
     partitions = 0
 
-    def start(self, spec: ModelSpec, partitions: int, keep: str, condense: bool) -> None:
+    def start(self, spec: ModelSpec, partitions: int, keep: str, condense: bool, explorer: str = "python") -> None:
+        """Start one worker per partition (*explorer*: ``"python"`` or ``"compiled"``, see :func:`make_worker`)."""
         raise NotImplementedError
 
     def call(self, method: str, args: Sequence[tuple] | None = None) -> list:
@@ -57,9 +58,9 @@ class InlineBackend(Backend):
 
     name = "inline"
 
-    def start(self, spec: ModelSpec, partitions: int, keep: str, condense: bool) -> None:
+    def start(self, spec: ModelSpec, partitions: int, keep: str, condense: bool, explorer: str = "python") -> None:
         self.partitions = partitions
-        self.workers = [PartitionWorker(spec, i, partitions, keep, condense) for i in range(partitions)]
+        self.workers = [make_worker(spec, i, partitions, keep, condense, explorer) for i in range(partitions)]
 
     def call(self, method: str, args: Sequence[tuple] | None = None) -> list:
         return [getattr(w, method)(*(args[i] if args else ())) for i, w in enumerate(self.workers)]
@@ -78,11 +79,12 @@ class PartitionHost:
     """
 
     def __init__(self) -> None:
-        self.worker: PartitionWorker | None = None
+        self.worker: Any = None
 
-    def setup(self, spec: ModelSpec, index: int, partitions: int, keep: str, condense: bool) -> int:
+    def setup(self, spec: ModelSpec, index: int, partitions: int, keep: str, condense: bool,
+              explorer: str = "python") -> int:
         self.worker = None
-        self.worker = PartitionWorker(spec, index, partitions, keep, condense)
+        self.worker = make_worker(spec, index, partitions, keep, condense, explorer)
         return os.getpid()
 
     def clear(self) -> int:
@@ -142,7 +144,7 @@ class ProcessBackend(Backend):
         self.procs: list[Any] = []
         self.conns: list[Any] = []
 
-    def start(self, spec: ModelSpec, partitions: int, keep: str, condense: bool) -> None:
+    def start(self, spec: ModelSpec, partitions: int, keep: str, condense: bool, explorer: str = "python") -> None:
         import multiprocessing as mp
 
         if not all(p.is_alive() for p in self.procs):
@@ -158,7 +160,7 @@ class ProcessBackend(Backend):
             self.conns.append(parent)
         self.partitions = partitions
         for i, c in enumerate(self.conns):
-            c.send(("setup", None, (spec, i, partitions, keep, condense)) if i < partitions
+            c.send(("setup", None, (spec, i, partitions, keep, condense, explorer)) if i < partitions
                    else ("clear", None, ()))
         for i, c in enumerate(self.conns):
             if not c.poll(self.start_timeout):

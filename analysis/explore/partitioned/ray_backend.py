@@ -99,14 +99,14 @@ class RayBackend(Backend):
         ray = self.connect()
         return max(1, int(ray.cluster_resources().get("CPU", 1)))
 
-    def start(self, spec: ModelSpec, partitions: int, keep: str, condense: bool) -> None:
+    def start(self, spec: ModelSpec, partitions: int, keep: str, condense: bool, explorer: str = "python") -> None:
         self.connect()
         if len(self.pool) < partitions:  # the pool grows as needed; extra actors idle
             host = _host_class().options(**self.actor_options)
             self.pool.extend(host.remote() for _ in range(partitions - len(self.pool)))
         self.partitions = partitions
         self.actors = self.pool[:partitions]
-        self._get([a.setup.remote(spec, i, partitions, keep, condense) if i < partitions else a.clear.remote()
+        self._get([a.setup.remote(spec, i, partitions, keep, condense, explorer) if i < partitions else a.clear.remote()
                    for i, a in enumerate(self.pool)])
 
     def _get(self, refs: list) -> list:

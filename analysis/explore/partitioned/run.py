@@ -38,6 +38,8 @@ from array import array
 from collections.abc import Callable, Mapping
 from typing import Any
 
+import numpy as np
+
 import cpn
 from cpn import BindingElement, State
 from cpn.errors import CPNError
@@ -47,6 +49,7 @@ from ..statespace import StateSpace
 from ..store import ArcStore, StateStore
 from .backends import Backend, InlineBackend, ProcessBackend
 from .spec import ModelSpec, as_spec
+from .worker import EXPLORERS
 
 __all__ = ["partitioned_state_space", "distributed_state_space", "PartitionedResult", "BACKENDS", "KEEP_OPTIONS"]
 
@@ -141,6 +144,14 @@ class PartitionedResult:
         Peak resident memory of each worker process (KiB).
     cpu_seconds : tuple of float
         CPU time of each worker process so far (start-up included).
+    explorer : str
+        What explored in the partitions: ``"compiled"`` (the kernel, packed
+        rows exchanged) or ``"python"``.
+    explorer_note : str or None
+        Why not the compiled kernel, when ``explorer="auto"`` fell back to Python.
+    exchange_bytes, exchange_rows : int
+        Bytes and rows (states) sent between partitions (the compiled
+        kernel's packed rows; 0 on the Python path, which does not count them).
     states : list of State or None
         All stored states (``keep="states"`` or ``"graph"``), level by level.
     dead_states : list of State or None
@@ -167,6 +178,10 @@ class PartitionedResult:
         self.expanded = sum(s["expanded"] for s in summaries)
         self.dead = sum(s["dead"] for s in summaries)
         self.condensed: bool = kw["condensed"]
+        self.explorer: str = kw.get("explorer", "python")
+        self.explorer_note: str | None = kw.get("explorer_note")
+        self.exchange_bytes = sum(s.get("sent_bytes", 0) for s in summaries)
+        self.exchange_rows = sum(s.get("sent_rows", 0) for s in summaries)
         self._gathered: list[dict[str, Any]] | None = kw["gathered"]
         self.states: list[State] | None = None
         self.dead_states: list[State] | None = None
@@ -234,17 +249,46 @@ class PartitionedResult:
     def __repr__(self) -> str:
         why = f" ({self.stop_reason})" if self.stop_reason else ""
         return (f"<partitioned state space of {self.spec}: {self.nodes} nodes, {self.arcs} arcs, "
-                f"{self.status}{why}, {self.partitions} partitions on {self.backend}>")
+                f"{self.status}{why}, {self.partitions} partitions on {self.backend}, {self.explorer} explorer>")
 
 
-def _unpack_gathered(gathered: list[dict[str, Any]], net: cpn.Net) -> list[dict[str, Any]]:
+def _unpack_rows(gathered: list[dict[str, Any]], net: cpn.Net, unfolding: Any,
+                 fix: list) -> list[dict[str, Any]]:
+    """Decode what :meth:`CompiledPartitionWorker.gather` sent: packed rows
+    (with their layout's widths) to states through this process's unfolding."""
+    from ..compiled import kernel as K
+    from ..compiled.layout import Layout
+
+    out = []
+    for p in gathered:
+        lay = Layout(p["widths"])
+        rows = p["rows"]
+        S = len(lay.widths)
+        counts = np.zeros((len(rows), S), dtype=np.int64)
+        K.unpack_rows(rows, 0, len(rows), lay.word, lay.shift, lay.mask, 0, S, counts)
+        if "extra" in p:
+            counts = np.concatenate([counts, p["extra"]])
+        markings = unfolding.markings
+        states = [State(markings(c), 0) for c in counts]
+        q = {k: v for k, v in p.items() if k not in ("rows", "extra", "widths")}
+        q["states"] = states[:p["count"]]
+        if "graph" in p:
+            q["graph"] = [(k, ti, tuple(v if f is None else f(v) for f, v in zip(fix[ti], values)), states[i])
+                          for k, ti, values, i in p["graph"]]
+        out.append(q)
+    return out
+
+
+def _unpack_gathered(gathered: list[dict[str, Any]], net: cpn.Net, unfolding: Any = None) -> list[dict[str, Any]]:
     """Decode what :meth:`PartitionWorker.gather` sent: states typed by the
     net's colour sets (index values, records ...), arcs with typed binding
     values and target states."""
     from cpn.encoding import retyper
 
-    store = StateStore.for_net(net)
     fix = [[retyper(cs) if cs is not None else None for cs in t.colour_sets] for t in net.transitions]
+    if gathered and "rows" in gathered[0]:
+        return _unpack_rows(gathered, net, unfolding, fix)
+    store = StateStore.for_net(net)
     out = []
     for p in gathered:
         keys = store.decode_batch(p["batch"])
@@ -270,6 +314,7 @@ def partitioned_state_space(
     keep: str = "states",
     condense: bool = False,
     on_level: Callable[[dict[str, Any]], None] | None = None,
+    explorer: str = "auto",
 ) -> PartitionedResult:
     """Explore a model's state space in hash partitions (level-synchronous BFS).
 
@@ -297,6 +342,14 @@ def partitioned_state_space(
         Timed nets: time condensation, as in :func:`analysis.state_space`.
     on_level : callable, optional
         Called after each level with a dict of running figures.
+    explorer : ``"auto"``, ``"compiled"`` or ``"python"``
+        What explores in each partition.  ``"compiled"``: the compiled
+        backend's kernel on the net's unfolding (the rule of
+        ``analysis.state_space(backend="auto")``: untimed nets with finite
+        colour sets), exchanging packed rows between partitions; ``"python"``:
+        the one breadth-first explorer; ``"auto"`` (default) the first when
+        the net unfolds.  :attr:`PartitionedResult.explorer` says which ran,
+        :attr:`~PartitionedResult.explorer_note` why not the kernel.
 
     Returns
     -------
@@ -311,13 +364,17 @@ def partitioned_state_space(
         raise CPNError(f"keep must be one of {KEEP_OPTIONS}, got {keep!r}")
     net = spec.build()  # fail here, with a clear message, before any worker starts
     condensed = bool(condense and net.is_timed)
+    chosen, note, unfolding = _choose_explorer(net, explorer, condense)
 
     be = _make_backend(backend)
     owned = be is not backend  # a backend we made is closed at the end; the caller's is kept
     t_start = _time.perf_counter()
     ok = False
     try:
-        be.start(spec, partitions, keep, condensed)
+        if chosen == "compiled":
+            be.start(spec, partitions, keep, condensed, "compiled")
+        else:  # the Python path as before (a caller's Backend may not know the explorer argument)
+            be.start(spec, partitions, keep, condensed)
         t0 = _time.perf_counter()
         startup = t0 - t_start
         deadline = None if max_seconds is None else t0 + max_seconds
@@ -361,7 +418,7 @@ def partitioned_state_space(
         summaries = be.call("summary")
         gathered = be.call("gather") if keep != "counts" else None
         if gathered is not None:
-            gathered = _unpack_gathered(gathered, net)
+            gathered = _unpack_gathered(gathered, net, unfolding)
         ok = True
     finally:
         if owned or not ok:  # after a failure the workers' state is unknown: start afresh next time
@@ -370,8 +427,32 @@ def partitioned_state_space(
         spec=spec, net=net, backend=be.name, partitions=partitions,
         status="Full" if stop_reason is None else "Partial", stop_reason=stop_reason,
         seconds=seconds, startup_seconds=startup, levels=levels, summaries=summaries,
-        gathered=gathered, condensed=condensed,
+        gathered=gathered, condensed=condensed, explorer=chosen, explorer_note=note,
     )
+
+
+def _choose_explorer(net: cpn.Net, explorer: str, condense: bool) -> tuple[str, str | None, Any]:
+    """``(explorer, why not compiled, unfolding)`` by the rule of ``state_space(backend="auto")``."""
+    if explorer not in EXPLORERS:
+        raise CPNError(f"explorer must be one of {', '.join(map(repr, EXPLORERS))}, got {explorer!r}")
+    if explorer == "python":
+        return "python", None, None
+    from .. import compiled
+
+    note = compiled.why_not(net, condense=condense)
+    unfolding = None
+    if note is None:
+        from cpn.unfold import NotUnfoldable, unfold
+
+        try:
+            unfolding = unfold(net)
+        except NotUnfoldable as e:
+            note = str(e)
+    if note is None:
+        return "compiled", None, unfolding
+    if explorer == "compiled":
+        raise CPNError(f"explorer='compiled' cannot explore net {getattr(net, 'name', net)!r}: {note}")
+    return "python", note, None
 
 
 def distributed_state_space(

@@ -32,7 +32,10 @@ from ..bfs import BreadthFirst
 from ..store import fingerprint
 from .spec import ModelSpec
 
-__all__ = ['PartitionWorker', 'canonical_bytes', 'state_digest', 'partition_of']
+__all__ = ['PartitionWorker', 'make_worker', 'EXPLORERS', 'canonical_bytes', 'state_digest', 'partition_of']
+
+#: what explores inside a partition: the one Python explorer or the compiled kernel
+EXPLORERS = ("auto", "python", "compiled")
 
 
 def canonical_bytes(state: State) -> bytes:
@@ -57,6 +60,18 @@ def partition_of(state: State, partitions: int) -> int:
     """The partition (``0 .. partitions-1``) that owns *state*
     (what :meth:`analysis.explore.store.StateStore.owner` gives its key)."""
     return int.from_bytes(state_digest(state), "little") % partitions
+
+
+def make_worker(spec: ModelSpec, index: int, partitions: int, keep: str = "states", condense: bool = False,
+                explorer: str = "python") -> Any:
+    """The worker of one partition: :class:`PartitionWorker` (``explorer="python"``)
+    or :class:`~.compiled_worker.CompiledPartitionWorker` (``"compiled"``; the
+    coordinator has checked that the net unfolds)."""
+    if explorer == "compiled":
+        from .compiled_worker import CompiledPartitionWorker
+
+        return CompiledPartitionWorker(spec, index, partitions, keep, condense)
+    return PartitionWorker(spec, index, partitions, keep, condense)
 
 
 class PartitionWorker:
@@ -166,8 +181,11 @@ class PartitionWorker:
         return len(self.store)
 
     # -- results --------------------------------------------------------------
+    explorer = "python"
+
     def summary(self) -> dict[str, Any]:
         return {
+            "explorer": "python",
             "nodes": len(self.store),
             "arcs": self.arcs,
             "expanded": self.expanded,

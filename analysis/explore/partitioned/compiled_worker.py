@@ -1,0 +1,233 @@
+"""One partition on the compiled kernel: packed rows in, packed rows out.
+
+:class:`CompiledPartitionWorker` has :class:`~.worker.PartitionWorker`'s round
+methods (``seed``, ``expand``, ``take_outboxes``, ``receive``, ``commit``,
+``abort``, ``summary``, ``gather``) over a
+:class:`analysis.explore.compiled.explore.CompiledExplorer` in partition mode:
+the kernel expands the level's nodes, finds or adds the successors this
+partition owns in its table and writes the others' packed rows to an outbox
+with their owners (:mod:`analysis.explore.compiled.partition`: a fixed hash
+of the counts read from the packed words).  A batch for another partition is
+``(widths, rows)``: the layout's field widths (``int64``) and the rows
+(``uint64``, one row of ``nwords`` words per state); a receiver whose layout
+differs re-lays the rows, or widens its own first.
+"""
+
+from __future__ import annotations
+
+import os
+import resource
+import time as _time
+from typing import Any
+
+import numpy as np
+
+from ..compiled import kernel as K
+from ..compiled.explore import CompiledExplorer
+from ..compiled.layout import Layout
+from .spec import ModelSpec
+
+__all__ = ["CompiledPartitionWorker"]
+
+
+class CompiledPartitionWorker:
+    """The states owned by one partition, explored by the compiled kernel."""
+
+    explorer = "compiled"
+
+    def __init__(self, spec: ModelSpec, index: int, partitions: int, keep: str = "states",
+                 condense: bool = False) -> None:
+        from cpn.unfold import unfold
+
+        self.net = spec.build()
+        self.index = index
+        self.partitions = partitions
+        self.keep = keep
+        self.condense = False
+        self.u = unfold(self.net)
+        self.ex = CompiledExplorer(self.u)
+        if partitions > 1:
+            self.ex.partition(partitions, index)
+        self.level_start: list[int] = [0]
+        self.arcs = 0
+        self.dead: list[int] = []
+        self.n_dead = 0
+        self.sent_bytes = 0
+        self.sent_rows = 0
+        self.graph: list[tuple] = []          # per level: (src local ids, unfolded transitions, targets)
+        self.graph_extra: list[np.ndarray] = []  # counts of arc targets stored elsewhere
+        self._n_extra = 0
+        self._level_out: tuple | None = None
+        self._mark: tuple[int, int] | None = None
+
+    # -- rounds -------------------------------------------------------------
+    @property
+    def expanded(self) -> int:
+        return int(self.ex.counts[0]) - 1
+
+    def seed(self) -> int:
+        ex = self.ex
+        ex._add_initial()
+        mine = 1
+        if self.partitions > 1:
+            o = np.zeros(1, dtype=np.int64)
+            lay = ex.layout
+            K.row_owners(ex.states, 1, lay.word, lay.shift, lay.mask, ex.own_r, self.partitions, o)
+            if int(o[0]) != self.index:
+                K.unlink_rows(ex.states, lay.nwords, ex.table, 0, 1)
+                ex.counts[1] = 0
+                mine = 0
+        self.level_start.append(int(ex.counts[1]))
+        return mine
+
+    def expand(self, seconds: float | None = None) -> tuple[int, int, bool]:
+        ex = self.ex
+        deadline = None if seconds is None else _time.perf_counter() + seconds
+        end = self.level_start[-1]                      # the committed nodes
+        k0, n0 = int(ex.counts[0]), int(ex.counts[1])
+        self._mark = (k0, n0)
+        ex.counts[2] = 0                                # arcs are counted per level (kept per level in graph mode)
+        ex.out_start[k0] = 0
+        ex.out_n[0] = 0
+        batch = 64
+        while int(ex.counts[0]) - 1 < end:
+            t = _time.perf_counter()
+            status = ex._expand(-1, -1, min(batch, end - int(ex.counts[0]) + 1))
+            if status == K.GROW:
+                ex._grow()
+                continue
+            if status == K.OVERFLOW:
+                ex._widen(int(ex.info[0]))
+                continue
+            now = _time.perf_counter()
+            if now - t < 0.05 and batch < 1 << 24:
+                batch *= 4
+            if deadline is not None and now >= deadline and int(ex.counts[0]) - 1 < end:
+                return int(ex.counts[2]), int(ex.counts[0]) - k0, False
+        return int(ex.counts[2]), int(ex.counts[0]) - k0, True
+
+    def take_outboxes(self, encode: bool = True) -> tuple:
+        ex = self.ex
+        n = int(ex.out_n[0])
+        widths = ex.layout.widths.copy()
+        rows, owner = ex.out_rows[:n], ex.out_owner[:n]
+        if self.keep == "graph":
+            self._level_out = (widths, rows.copy())
+        out = []
+        for j in range(self.partitions):
+            if j == self.index:
+                out.append(None)
+                continue
+            b = np.ascontiguousarray(rows[owner == j])
+            self.sent_bytes += b.nbytes
+            self.sent_rows += len(b)
+            out.append((widths, b))
+        ex.out_n[0] = 0
+        return tuple(out)
+
+    def receive(self, *batches: Any) -> int:
+        ex = self.ex
+        for batch in batches:
+            if batch is None:
+                continue
+            widths, rows = batch
+            if len(rows) == 0:
+                continue
+            widths = np.asarray(widths, dtype=np.int64)
+            if not np.array_equal(widths, ex.layout.widths):
+                union = np.maximum(widths, ex.layout.widths)
+                if not np.array_equal(union, ex.layout.widths):
+                    ex.relayout(Layout(union))
+                if not np.array_equal(widths, ex.layout.widths):
+                    src, dst = Layout(widths), ex.layout
+                    re = np.zeros((len(rows), dst.nwords), dtype=np.uint64)
+                    K.repack(rows, len(rows), src.word, src.shift, src.mask, re, dst.word, dst.shift)
+                    rows = re
+            ex.reserve(len(rows))
+            K.insert_rows(ex.states, ex.layout.nwords, ex.table, ex.counts, np.ascontiguousarray(rows),
+                          ex.parent_arc)
+        return int(ex.counts[1]) - self.level_start[-1]
+
+    def commit(self) -> int:
+        ex = self.ex
+        k0, _ = self._mark
+        k1 = int(ex.counts[0])
+        a = int(ex.counts[2])
+        self.arcs += a
+        per = np.diff(ex.out_start[k0:k1 + 1])
+        dead = np.flatnonzero(per == 0)
+        self.n_dead += len(dead)
+        if self.keep != "counts":
+            self.dead.extend((dead + k0 - 1).tolist())
+        if self.keep == "graph":
+            src = np.repeat(np.arange(k0 - 1, k1 - 1, dtype=np.int64), per)
+            us = ex.elems[ex.arc_bid[:a]].astype(np.int64)
+            dst = ex.arc_dst[:a].astype(np.int64)
+            tgt = np.where(dst > 0, dst - 1, 0)
+            remote = dst < 0
+            if remote.any():
+                widths, rows = self._level_out
+                lay = Layout(widths)
+                cnt = np.zeros((len(rows), len(lay.widths)), dtype=np.int64)
+                K.unpack_rows(rows, 0, len(rows), lay.word, lay.shift, lay.mask, 0, len(lay.widths), cnt)
+                self.graph_extra.append(cnt)
+                tgt[remote] = -(self._n_extra + (-dst[remote] - 1)) - 1
+                self._n_extra += len(rows)
+            self.graph.append((src, us, tgt))
+        self._level_out = None
+        self._mark = None
+        self.level_start.append(int(ex.counts[1]))
+        return int(ex.counts[1])
+
+    def abort(self) -> int:
+        ex = self.ex
+        if self._mark is not None:
+            k0, n0 = self._mark
+            n = int(ex.counts[1])
+            K.unlink_rows(ex.states, ex.layout.nwords, ex.table, n0, n)
+            ex.counts[0], ex.counts[1], ex.counts[2] = k0, n0, 0
+            ex.out_n[0] = 0
+        self._mark = None
+        self._level_out = None
+        return int(ex.counts[1])
+
+    # -- results --------------------------------------------------------------
+    def summary(self) -> dict[str, Any]:
+        return {
+            "nodes": int(self.ex.counts[1]),
+            "arcs": self.arcs,
+            "expanded": self.expanded,
+            "dead": self.n_dead,
+            "peak_rss_kb": (ru := resource.getrusage(resource.RUSAGE_SELF)).ru_maxrss,
+            "cpu_seconds": ru.ru_utime + ru.ru_stime,
+            "pid": os.getpid(),
+            "explorer": "compiled",
+            "sent_bytes": self.sent_bytes,
+            "sent_rows": self.sent_rows,
+        }
+
+    def gather(self) -> dict[str, Any]:
+        """The stored rows (packed, with the layout's widths) and, with
+        ``keep="graph"``, the arcs as ``(src, transition, values, target)``
+        where a target at or past ``count`` is row ``target - count`` of
+        ``extra`` (counts of states stored by other partitions)."""
+        ex = self.ex
+        n = int(ex.counts[1])
+        out: dict[str, Any] = {"count": n, "level_start": list(self.level_start), "expanded": self.expanded,
+                               "dead": self.dead, "widths": ex.layout.widths.copy(),
+                               "rows": np.ascontiguousarray(ex.states[:n])}
+        if self.keep == "graph":
+            labels = self.u.labels
+            ti_of = {id(t): i for i, t in enumerate(self.net.transitions)}
+            graph = []
+            for src, us, tgt in self.graph:
+                for k, uu, d in zip(src.tolist(), us.tolist(), tgt.tolist()):
+                    be = labels[uu]
+                    graph.append((k, ti_of[id(be.transition)], tuple(be.values), d if d >= 0 else n + (-d - 1)))
+            out["graph"] = graph
+            out["extra"] = (np.concatenate(self.graph_extra) if self.graph_extra
+                            else np.zeros((0, self.u.num_slots), dtype=np.int64))
+        return out
+
+    def ping(self) -> int:
+        return self.index
