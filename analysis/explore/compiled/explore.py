@@ -72,6 +72,8 @@ class CompiledExplorer:
         self.out_rows = np.zeros((0, self.layout.nwords), dtype=np.uint64)
         self.out_owner = np.zeros(0, dtype=np.int64)
         self.out_n = np.zeros(1, dtype=np.int64)
+        self.cache_size = 0
+        self.out_cache = np.zeros((0, self.layout.nwords + 1), dtype=np.uint64)
         self._net_arrays()
 
     # -- the unfolding in the layout's terms ------------------------------------
@@ -98,15 +100,20 @@ class CompiledExplorer:
             u.inh_ptr, u.inh_lo, u.inh_hi, self._inh_weight, u.rst_ptr, u.rst_lo, u.rst_hi,
             lay.word, lay.shift, lay.mask, *self._triggers,
             limit_nodes, limit_arcs, batch, self.info,
-            self.nparts, self.me, self.own_r, self.own_d, self.out_rows, self.out_owner, self.out_n)
+            self.nparts, self.me, self.own_r, self.own_d, self.out_rows, self.out_owner, self.out_n,
+            self.out_cache)
 
-    def partition(self, nparts: int, me: int) -> None:
+    def partition(self, nparts: int, me: int, cache: int = 0) -> None:
         """Explore as partition *me* of *nparts*: successors owned by another
         partition go to the outbox (``out_rows[:out_n[0]]``, their owners in
-        ``out_owner``) instead of the table (see :mod:`.partition`)."""
+        ``out_owner``) instead of the table (see :mod:`.partition`); with
+        *cache* > 0 (a power of two), a direct-mapped cache of that many rows
+        sent before keeps most duplicates out of the outbox."""
         from .partition import owner_arrays
 
         self.nparts, self.me = nparts, me
+        self.cache_size = cache
+        self.clear_cache()
         self.own_r, self.own_d = owner_arrays(self.u)
         self.out_rows = np.zeros((max(1024, 4 * self.u.num_transitions), self.layout.nwords), dtype=np.uint64)
         self.out_owner = np.zeros(self.out_rows.shape[0], dtype=np.int64)
@@ -131,6 +138,10 @@ class CompiledExplorer:
             cap = max(2 * self.out_rows.shape[0], int(self.out_n[0]) + U)
             self.out_rows = _resized(self.out_rows, cap)
             self.out_owner = _resized(self.out_owner, cap)
+
+    def clear_cache(self) -> None:
+        """Forget the rows sent before (after a re-layout, or a level undone)."""
+        self.out_cache = np.zeros((self.cache_size, self.layout.nwords + 1), dtype=np.uint64)
 
     def reserve(self, rows: int) -> None:
         """Room for *rows* more nodes (rows and table) besides a node's worst case."""
@@ -180,6 +191,7 @@ class CompiledExplorer:
             K.repack(self.out_rows, int(self.out_n[0]), old.word, old.shift, old.mask, out, new.word, new.shift)
             self.out_rows = out
         self.layout = new
+        self.clear_cache()
         self._net_arrays()
         self._rehash(len(self.table))
         self.widenings += 1

@@ -178,7 +178,7 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
            inh_ptr, inh_lo, inh_hi, inh_weight, rst_ptr, rst_lo, rst_hi,
            slot_word, slot_shift, slot_mask, trig_ptr, trig_u, always_u, use_triggers,
            limit_nodes, limit_arcs, max_nodes_in_batch, info,
-           nparts, me, own_r, own_d, out_rows, out_owner, out_n):
+           nparts, me, own_r, own_d, out_rows, out_owner, out_n, out_cache):
     """Expand nodes from ``counts[0]`` (the next node, from 1) on.
 
     ``counts`` = [next node, states, arcs, elements]; ``out_start[k]`` is the
@@ -208,7 +208,10 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
     linear sum plus ``own_d[u]``, the firing's change to it, or in full when
     ``own_d[u]`` is the flag 0 of a transition with resets) is not *me* is
     not looked up: its row goes to ``out_rows[out_n[0]]`` with its owner in
-    ``out_owner``, and its arc's target is ``-(position + 1)``.
+    ``out_owner``, and its arc's target is ``-(position + 1)``.  With a
+    non-empty *out_cache* (a direct-mapped cache of rows sent before: words,
+    then 1 when used), a row found there is not sent again (its arc's target
+    is then -1: only for runs that keep no arcs).
 
     Returns a status code; ``info[0]`` carries the slot of an overflow.
     """
@@ -355,11 +358,26 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
             h = hs[i]
             dst = 0
             if parted and own[i] == 0:
-                for w in range(nwords):
-                    out_rows[n_out, w] = states[src, w]
-                out_owner[n_out] = np.int64(h)
-                n_out += 1
-                dst = -n_out
+                dst = -1
+                send = True
+                if len(out_cache):
+                    c = _hash_row(states, src, nwords) & np.uint64(len(out_cache) - 1)
+                    if out_cache[c, nwords] != 0:
+                        send = False
+                        for w in range(nwords):
+                            if out_cache[c, w] != states[src, w]:
+                                send = True
+                                break
+                    if send:
+                        for w in range(nwords):
+                            out_cache[c, w] = states[src, w]
+                        out_cache[c, nwords] = 1
+                if send:
+                    for w in range(nwords):
+                        out_rows[n_out, w] = states[src, w]
+                    out_owner[n_out] = np.int64(h)
+                    n_out += 1
+                    dst = -n_out
             while dst == 0:
                 n = table[h, nwords]
                 if n == 0:

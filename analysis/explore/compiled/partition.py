@@ -10,8 +10,8 @@ widened their layouts at different times still agree; nor on the process,
 Being linear in the counts, the kernel gets a successor's sum from its
 parent's plus a constant of the firing (:func:`owner_arrays`).
 
->>> owner_of_counts([1, 0, 2], 2), owner_of_counts([1, 0, 2], 3)
-(1, 2)
+>>> [owner_of_counts([1, 0, 2], p) for p in (2, 3, 5, 7)]
+[0, 0, 3, 6]
 """
 
 from __future__ import annotations

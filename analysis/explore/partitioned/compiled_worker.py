@@ -29,6 +29,13 @@ from .spec import ModelSpec
 
 __all__ = ["CompiledPartitionWorker"]
 
+#: entries of the cache of rows sent before (a power of two, or 0: none; see
+#: :meth:`CompiledExplorer.partition`).  Off: on FMS-PT-00005 with 2 partitions a cache of
+#: 2**16 (2**20) rows halved (thirded) the exchange, 64 -> 32 (21) bytes/state, but cost
+#: more CPU in the kernel than it saved in the receivers (9.7 s -> 11.1 s (11.8 s) in all).
+#: Worth it where the link, not the CPU, is the bottleneck (a cluster).
+CACHE_ROWS = 0
+
 
 class CompiledPartitionWorker:
     """The states owned by one partition, explored by the compiled kernel."""
@@ -47,7 +54,8 @@ class CompiledPartitionWorker:
         self.u = unfold(self.net)
         self.ex = CompiledExplorer(self.u)
         if partitions > 1:
-            self.ex.partition(partitions, index)
+            # arcs kept: every remote target must be sent, so no cache of rows sent before
+            self.ex.partition(partitions, index, 0 if keep == "graph" else CACHE_ROWS)
         self.level_start: list[int] = [0]
         self.arcs = 0
         self.dead: list[int] = []
@@ -113,12 +121,20 @@ class CompiledPartitionWorker:
         rows, owner = ex.out_rows[:n], ex.out_owner[:n]
         if self.keep == "graph":
             self._level_out = (widths, rows.copy())
+        P = self.partitions
+        if P == 2:  # one other partition: the outbox is its batch
+            parts = {1 - self.index: rows.copy()}
+        else:
+            order = np.argsort(owner, kind="stable")
+            ends = np.searchsorted(owner[order], np.arange(P + 1))
+            srt = rows[order]
+            parts = {j: srt[ends[j]:ends[j + 1]] for j in range(P) if j != self.index}
         out = []
-        for j in range(self.partitions):
+        for j in range(P):
             if j == self.index:
                 out.append(None)
                 continue
-            b = np.ascontiguousarray(rows[owner == j])
+            b = parts[j]
             self.sent_bytes += b.nbytes
             self.sent_rows += len(b)
             out.append((widths, b))
@@ -187,6 +203,7 @@ class CompiledPartitionWorker:
             K.unlink_rows(ex.states, ex.layout.nwords, ex.table, n0, n)
             ex.counts[0], ex.counts[1], ex.counts[2] = k0, n0, 0
             ex.out_n[0] = 0
+            ex.clear_cache()
         self._mark = None
         self._level_out = None
         return int(ex.counts[1])
