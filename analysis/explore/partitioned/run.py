@@ -9,7 +9,13 @@ in this process (``backend="inline"``), in spawned processes
 (``backend="processes"``) or on Ray actors (``backend="ray"``, see
 :mod:`analysis.explore.partitioned.ray_backend`).
 
-The exploration is level-synchronous breadth-first search: in each round
+The exploration is level-synchronous breadth-first search.  When the net
+unfolds (the rule of ``state_space(backend="auto")``; ``explorer=`` forces
+either way), each partition runs the compiled backend's kernel
+(:class:`.compiled_worker.CompiledPartitionWorker`): successors it does not own
+go to an outbox as packed rows, sent in one ``uint64`` array per owner and
+level, the owner being a fixed hash of the counts
+(:mod:`analysis.explore.compiled.partition`).  Otherwise, in each round
 every partition expands its frontier with the one explorer
 (:class:`analysis.explore.bfs.BreadthFirst`, over ``net.successor_keys`` and its
 own :class:`analysis.explore.store.StateStore`) and routes the
