@@ -222,7 +222,7 @@ class ReducedReport:
                            "backend": st.backend, "backend_note": st.backend_note,
                            "full_nodes": self.full_nodes, "full_arcs": self.full_arcs,
                            **{k: v for k, v in self.extra.items()}},
-            "reduction": {"methods": list(r.methods), "preserves": list(r.preserves), "formulas": r.formulas,
+            "reduction": {"methods": list(r.methods), "title": r.title(), "preserves": list(r.preserves), "formulas": r.formulas,
                           "info": {k: _jsonable(v) for k, v in r.info.items() if k != "permuted places"}},
             "boundedness": part(self.boundedness, lambda b: {
                 "places": {name: {"upper": up, "lower": low,
@@ -250,7 +250,14 @@ class ReducedReport:
         return json.dumps(self.to_dict(), indent=indent, ensure_ascii=False) + "\n"
 
     def html(self, ss: Any = None, **kwargs: Any) -> str:
-        """One self-contained page with the text report (the drawings of the full report need the full graph)."""
+        """The report as one self-contained page (:func:`analysis.report.html.render_html`, given
+        *ss*, the reduced state space): the reduction named, preserved sections as tables with
+        the full state space's figures where the reduction gives them, the others marked refused.
+        Without *ss*, a page with the text report."""
+        if ss is not None:
+            from ..report.html import render_html
+
+            return render_html(self, ss, **kwargs)
         title = f"State space report: {self.net_name} ({self.reduction.title()})"
         return ("<!DOCTYPE html>\n<html lang='en'><head><meta charset='utf-8'>"
                 f"<title>{_html.escape(title)}</title><style>body{{font-family:sans-serif;margin:2em}}"

@@ -165,15 +165,47 @@ def _as_number(x: Any) -> float:
 
 
 # --------------------------------------------------------------------------- sections
-def _statistics(d: Mapping[str, Any]) -> str:
-    rows = [("Status", d.get("status")), ("Nodes", d.get("nodes")), ("Arcs", d.get("arcs")),
-            ("Seconds", d.get("seconds")), ("SCC nodes", d.get("scc_nodes")), ("SCC arcs", d.get("scc_arcs"))]
+def _refused(d: Any) -> str | None:
+    """A section that the state space's reduction does not preserve (``{"refused": why}``
+    in a reduced report's dictionary): a badge and the reason, never a figure."""
+    if isinstance(d, Mapping) and isinstance(d.get("refused"), str):
+        return (f"<p class='refused'><span class='badge warn'>refused</span> Not preserved "
+                f"{_e(d['refused'])}</p>")
+    return None
+
+
+def _statistics(d: Mapping[str, Any], reduced: Mapping[str, Any] | None = None) -> str:
+    nodes, arcs = "Nodes", "Arcs"
+    if reduced is not None and "sweep" not in reduced.get("methods", ()):
+        nodes, arcs = "Nodes (reduced graph)", "Arcs (reduced graph)"
+    elif reduced is not None:
+        nodes, arcs = "Nodes (states swept)", "Arcs (arcs followed)"
+    rows = [("Status", d.get("status")), (nodes, d.get("nodes")), (arcs, d.get("arcs")),
+            ("Seconds", d.get("seconds"))]
+    if reduced is None:  # the SCC graph of a reduced graph describes no preserved section
+        rows += [("SCC nodes", d.get("scc_nodes")), ("SCC arcs", d.get("scc_arcs"))]
+    else:
+        rows += [("Full state space: nodes (orbit sizes summed)", d.get("full_nodes")),
+                 ("Full state space: arcs (orbit sizes summed)", d.get("full_arcs"))]
     if d.get("stop_reason"):
         rows.insert(1, ("Stopped by", d.get("stop_reason")))
     known = {"status", "nodes", "arcs", "seconds", "scc_nodes", "scc_arcs", "stop_reason"}
+    if reduced is not None:
+        known |= {"scc_seconds", "full_nodes", "full_arcs"}
     rows += [(k.replace("_", " ").capitalize().replace("Scc", "SCC"), v) for k, v in d.items() if k not in known]
     body = "".join(f"<tr><th>{_e(k)}</th><td class='num'>{_e(_fmt(v))}</td></tr>" for k, v in rows if v is not None)
     return f"<table>{body}</table>"
+
+
+def _reduction(r: Mapping[str, Any]) -> str:
+    """What the reduction is and keeps (a reduced report's ``reduction``)."""
+    rows = [("Method", r.get("title") or "+".join(r.get("methods", ()))),
+            ("Preserves", ", ".join(r.get("preserves", ())) or "no report section"),
+            ("CTL answered", r.get("formulas"))]
+    rows += [(k, ", ".join(map(str, v)) if isinstance(v, list) else v) for k, v in (r.get("info") or {}).items()]
+    body = "".join(f"<tr><th>{_e(k)}</th><td>{_e(_fmt(v))}</td></tr>" for k, v in rows if v is not None)
+    return (f"<table>{body}</table><p class='note'>Sections the reduction does not preserve are marked "
+            f"<i>refused</i>: they are not answered from the reduced graph.</p>")
 
 
 def _fmt(v: Any) -> str:
@@ -183,6 +215,9 @@ def _fmt(v: Any) -> str:
 
 
 def _boundedness(d: Mapping[str, Any], chart: str | None) -> str:
+    refused = _refused(d)
+    if refused:
+        return refused
     places = d.get("places")
     if places is None:
         places = {k: v for k, v in d.items() if isinstance(v, Mapping)}
@@ -206,6 +241,9 @@ def _boundedness(d: Mapping[str, Any], chart: str | None) -> str:
 
 
 def _home(d: Mapping[str, Any]) -> str:
+    refused = _refused(d)
+    if refused:
+        return refused
     homes = list(d.get("home_markings", []))
     if d.get("all"):
         return f"<p>Home markings: all {len(homes)} nodes (every marking is a home marking).</p>"
@@ -214,9 +252,30 @@ def _home(d: Mapping[str, Any]) -> str:
     return f"<p>Home markings ({len(homes)}): {_e(_nodes_text(homes))}</p>"
 
 
-def _liveness(d: Mapping[str, Any]) -> str:
+def _names_or_refused(x: Any) -> str:
+    return _refused(x) or _names_list(x or [])
+
+
+def _liveness(d: Mapping[str, Any], reduced: Mapping[str, Any] | None = None) -> str:
+    tail = (f"<h3>Dead transition instances</h3>{_names_or_refused(d.get('dead_transitions', []))}"
+            f"<h3>Live transition instances</h3>{_names_or_refused(d.get('live_transitions', []))}")
+    refused = _refused(d.get("dead_markings"))
+    if refused:
+        return f"<h3>Dead markings</h3>{refused}{tail}"
     dead = list(d.get("dead_markings", []))
     markings = d.get("dead_marking_markings", {}) or {}
+    head = f"Dead markings ({len(dead)})"
+    if reduced is not None:
+        methods = reduced.get("methods", ())
+        full_dead = (reduced.get("info") or {}).get("full dead markings")
+        if "symmetry" in methods:
+            head = f"Dead markings: {len(dead)} representatives of orbits"
+            if full_dead is not None:
+                head += f" ({full_dead} in the full state space)"
+        elif "sweep" in methods:
+            head += ", numbered in the order the sweep found them"
+        else:
+            head += ", those of the full state space, numbered as in the reduced graph"
     shown = []
     for n, m in markings.items():
         rows = "".join(f"{_e(place)}: {_e(text)}\n" for place, text in m.items()) or "(empty)"
@@ -225,12 +284,13 @@ def _liveness(d: Mapping[str, Any]) -> str:
     if len(dead) > len(markings) and markings:
         more = (f"<p class='note'>The first {len(markings)} dead markings are shown with their markings; "
                 f"<code>cpn report --show dead</code> prints them all.</p>")
-    return (f"<h3>Dead markings ({len(dead)})</h3><p>{_e(_nodes_text(dead))}</p>{''.join(shown)}{more}"
-            f"<h3>Dead transition instances</h3>{_names_list(d.get('dead_transitions', []))}"
-            f"<h3>Live transition instances</h3>{_names_list(d.get('live_transitions', []))}")
+    return f"<h3>{_e(head)}</h3><p>{_e(_nodes_text(dead))}</p>{''.join(shown)}{more}{tail}"
 
 
 def _fairness(d: Mapping[str, Any]) -> str:
+    refused = _refused(d)
+    if refused:
+        return refused
     per = d.get("transitions")
     if per is None:
         per = {k: v for k, v in d.items() if isinstance(v, str)}
@@ -400,10 +460,16 @@ def render_html(report: Any, ss: Any, properties: Any = None, title: str | None 
         raise TypeError(f"render_html needs a report (standard_report(ss)) as its first argument, got {report!r}")
     data = _report_data(report)
     net = ss.net
-    title = title or f"State space report: {net.name}"
+    # a reduced state space's report (analysis.reduce.report.ReducedReport): the page names the
+    # reduction, marks the sections it does not preserve as refused and labels its figures
+    reduced = data.get("reduction") if isinstance(data.get("reduction"), Mapping) else None
+    what = f" ({reduced.get('title') or 'reduced'})" if reduced is not None else ""
+    title = title or f"State space report: {net.name}{what}"
     stats = data.get("statistics", {})
     status = stats.get("status", getattr(ss, "status", ""))
     items = _merge_properties(report, properties)
+    refused_props = [(p.get("formula"), p.get("refused")) for p in data.get("refused_properties", ()) or ()
+                     if isinstance(p, Mapping)]
 
     if drawings:
         net_html = _net_drawings(net)
@@ -411,7 +477,7 @@ def render_html(report: Any, ss: Any, properties: Any = None, title: str | None 
         net_html = "<p class='note'>Drawings were turned off.</p>"
 
     scc_html = ""
-    scc_n = stats.get("scc_nodes")
+    scc_n = stats.get("scc_nodes") if reduced is None else None
     if drawings and scc_n is not None and scc_n <= max_scc_drawn:
         from .draw import scc_svg
         from ..explore.scc import scc_graph
@@ -423,7 +489,7 @@ def render_html(report: Any, ss: Any, properties: Any = None, title: str | None 
         scc_html = f"<p class='note'>The SCC graph has {scc_n} nodes (more than {max_scc_drawn}): not drawn.</p>"
 
     bnd = data.get("boundedness", {})
-    places = bnd.get("places", {k: v for k, v in bnd.items() if isinstance(v, Mapping)})
+    places = {} if _refused(bnd) else bnd.get("places", {k: v for k, v in bnd.items() if isinstance(v, Mapping)})
     chart = None
     if places:
         try:
@@ -435,14 +501,21 @@ def render_html(report: Any, ss: Any, properties: Any = None, title: str | None 
     when = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     sections = [
         ("net", "Net", net_html),
-        ("statistics", "Statistics", _statistics(stats) + scc_html),
+        ("statistics", "Statistics", _statistics(stats, reduced) + scc_html),
+    ]
+    if reduced is not None:
+        sections.append(("reduction", "Reduction", _reduction(reduced)))
+    sections += [
         ("boundedness", "Boundedness Properties", _boundedness(bnd, chart)),
         ("home", "Home Properties", _home(data.get("home", {}))),
-        ("liveness", "Liveness Properties", _liveness(data.get("liveness", {}))),
+        ("liveness", "Liveness Properties", _liveness(data.get("liveness", {}), reduced)),
         ("fairness", "Fairness Properties", _fairness(data.get("fairness", {}))),
     ]
-    if items:
-        sections.append(("properties", "CTL Properties", _properties(items, ss)))
+    if items or refused_props:
+        refused_html = "".join(
+            f"<div class='prop'><span class='badge warn'>refused</span><br><code>{_e(text)}</code>"
+            f"<p class='note'>Not checked: {_e(why)}</p></div>" for text, why in refused_props)
+        sections.append(("properties", "CTL Properties", (_properties(items, ss) if items else "") + refused_html))
     nav = "".join(f"<a href='#{sid}'>{_e(name)}</a>" for sid, name, _ in sections)
     body = "".join(f"<section id='{sid}'><h2>{_e(name)}</h2>{content}</section>" for sid, name, content in sections)
     partial_note = ""
@@ -451,13 +524,19 @@ def render_html(report: Any, ss: Any, properties: Any = None, title: str | None 
         partial_note = (f"<section><p><span class='badge warn'>Partial</span> The exploration stopped early"
                         f"{' (' + _e(why) + ')' if why else ''}: the properties below hold for the explored "
                         f"part of the state space only.</p></section>")
+    size = (f"{_e(stats.get('nodes', ss.num_nodes))} nodes, {_e(stats.get('arcs', ss.num_arcs))} arcs")
+    if reduced is not None:
+        size = _e(reduced.get("title") or "reduced") + " &middot; " + size
+        size += " swept" if "sweep" in reduced.get("methods", ()) else " in the reduced graph"
+        if stats.get("full_nodes") is not None:
+            size += (f" (full state space: {_e(stats['full_nodes'])} nodes, {_e(stats.get('full_arcs'))} arcs, "
+                     f"orbit sizes summed)")
     return (
         "<!DOCTYPE html>\n<html lang='en'><head><meta charset='utf-8'>"
         "<meta name='viewport' content='width=device-width, initial-scale=1'>"
         f"<title>{_e(title)}</title><style>{_CSS}</style></head><body>"
         f"<header><h1>{_e(title)}</h1><div class='meta'>net <b>{_e(net.name)}</b> &middot; "
-        f"<span class='badge {badge_cls}'>{_e(status)}</span> &middot; {_e(stats.get('nodes', ss.num_nodes))} nodes, "
-        f"{_e(stats.get('arcs', ss.num_arcs))} arcs &middot; generated {when}</div></header>"
+        f"<span class='badge {badge_cls}'>{_e(status)}</span> &middot; {size} &middot; generated {when}</div></header>"
         f"<nav>{nav}</nav><main>{partial_note}{body}</main></body></html>\n"
     )
 
