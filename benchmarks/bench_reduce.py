@@ -125,30 +125,75 @@ def _peak(fn):
     return out, peak, secs
 
 
-def bench_sweep(packets_counts) -> None:
-    print("| packets | nodes / arcs | full: peak memory, time | sweep-line: peak memory, time | peak states "
-          "stored (widest layer) | same dead markings, bounds |")
-    print("|---|---|---|---|---|---|")
+def _sweep_rows(cases, full_up_to: int) -> None:
+    print("| net | nodes / arcs | dead markings | full: peak memory, time | sweep-line: peak memory, time | "
+          "peak states stored (widest layer) | same dead markings, bounds |")
+    print("|---|---|---|---|---|---|---|")
+    for label, size, net in cases:
+        full_txt, same = "not explored", "not compared"
+        full = None
+        if size <= full_up_to:
+            full, pf, tf = _peak(lambda: state_space(net))
+            full_txt = f"{pf / 1e6:.1f} MB, {tf:.1f} s"
+        sw, ps, ts = _peak(lambda: state_space(net, reduce="sweep"))
+        if full is not None:
+            same = set(sw.dead_states()) == _dead(full) and boundedness(sw) == boundedness(full)
+        print(f"| {label} | {sw.num_nodes:,} / {sw.num_arcs:,} | {len(sw.dead_markings()):,} | {full_txt} | "
+              f"{ps / 1e6:.1f} MB, {ts:.1f} s | {sw.peak_stored:,} ({sw.widest_layer:,}) | {same} |", flush=True)
+
+
+def bench_sweep(packets_counts, full_up_to: int) -> None:
     warm = timed_protocol.net(packets=("a",), net_delay=(25, 27), success=10)  # one-off allocations, not measured
     state_space(warm), state_space(warm, reduce="sweep")
-    for k in packets_counts:
-        net = timed_protocol.net(packets=tuple("abcdefgh"[:k]), net_delay=(25, 27), success=10)
-        full, pf, tf = _peak(lambda: state_space(net))
-        sw, ps, ts = _peak(lambda: state_space(net, reduce="sweep"))
-        same = set(sw.dead_states()) == _dead(full) and boundedness(sw) == boundedness(full)
-        print(f"| {k} | {full.num_nodes:,} / {full.num_arcs:,} | {pf / 1e6:.1f} MB, {tf:.1f} s | {ps / 1e6:.1f} MB, "
-              f"{ts:.1f} s | {sw.peak_stored:,} ({sw.widest_layer:,}) | {same} |", flush=True)
+    _sweep_rows([(f"timed protocol, {k} packets", k,
+                  timed_protocol.net(packets=tuple("abcdefgh"[:k]), net_delay=(25, 27), success=10))
+                 for k in packets_counts], full_up_to)
+
+
+def many_dead(steps: int, choices: int = 10, logs: int = 6):
+    """A timed net with a narrow sweep and many dead markings: a clock token ticks ``steps`` times
+    (``@+1``); at every tick ``Stop`` may end the run with any of *choices* values, writing the
+    tick and the value to *logs* places.  ``(steps + 1) * choices`` dead markings, layers of at most
+    ``choices + 1`` states."""
+    import cpn
+    from cpn import colours, var
+
+    INT = colours.integer("INT", timed=True)
+    PAIR = colours.product("PAIR", colours.integer("I"), colours.integer("V"))
+    V = colours.integer("Choice", 1, choices)
+    n, v = var("n", INT), var("v", V)
+    top = cpn.Module("ManyDead")
+    clock = top.place("Clock", INT, init=[0])
+    tick = top.transition("Tick", delay=1, guard=lambda n: n < steps)
+    top.arc(clock, tick, n)
+    top.arc(tick, clock, lambda n: n + 1)
+    stop = top.transition("Stop", variables=[v])
+    top.arc(clock, stop, n)
+    for i in range(logs):
+        log = top.place(f"Log{i + 1}", PAIR)
+        top.arc(stop, log, lambda n, v, i=i: cpn.ms((n * (i + 1), v)))
+    return cpn.Net(top, name=f"ManyDead{steps}x{choices}")
+
+
+def bench_sweep_dead(steps_counts, full_up_to: int) -> None:
+    warm = many_dead(2)
+    state_space(warm), state_space(warm, reduce="sweep")
+    _sweep_rows([(f"many_dead({s})", s, many_dead(s)) for s in steps_counts], full_up_to)
 
 
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--only", choices=("philosophers", "controller", "symmetry", "sweep"))
+    ap.add_argument("--only", choices=("philosophers", "controller", "symmetry", "sweep", "sweep-dead"))
     ap.add_argument("--mcc", type=Path, default=Path(__file__).resolve().parents[1].parent / "shared" / "reference" / "mcc",
                     help="the MCC models (default ../shared/reference/mcc)")
     ap.add_argument("--instances", nargs="+", default=["Philosophers-COL-000010", "SharedMemory-COL-000010"])
     ap.add_argument("--n", type=int, nargs="+", default=[8, 12, 16, 24, 32])
     ap.add_argument("--packets", type=int, nargs="+", default=[3, 4, 5])
     ap.add_argument("--full-seconds", type=float, default=60.0)
+    ap.add_argument("--full-packets", type=int, default=5, help="explore the full graph up to this many packets")
+    ap.add_argument("--steps", type=int, nargs="+", default=[2000, 10000],
+                    help="sizes of the many-dead-markings net (sweep-dead)")
+    ap.add_argument("--full-steps", type=int, default=2000)
     a = ap.parse_args(argv)
     if a.only in (None, "philosophers"):
         print("\n## Stubborn sets: coloured dining philosophers\n")
@@ -161,7 +206,10 @@ def main(argv=None) -> None:
         bench_symmetry(a.mcc, a.instances)
     if a.only in (None, "sweep"):
         print("\n## The sweep-line: timed protocol\n")
-        bench_sweep(a.packets)
+        bench_sweep(a.packets, a.full_packets)
+    if a.only in (None, "sweep-dead"):
+        print("\n## The sweep-line: many dead markings\n")
+        bench_sweep_dead(a.steps, a.full_steps)
 
 
 if __name__ == "__main__":

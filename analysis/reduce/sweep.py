@@ -22,6 +22,14 @@ one interned multiset id per place), which is rebuilt with the live states
 only when it holds more than twice the multisets they can use, so that the
 multisets of forgotten states are freed too.
 
+The dead markings are kept compactly: each as its canonical bytes
+(:meth:`analysis.explore.store.StateStore.encode`, as the partitioned
+backends send states), appended to one buffer with an 8-byte offset per
+marking, and once the buffer holds :data:`SPILL_BYTES`, spilled to a
+temporary file (:class:`DeadMarkings`).  So the peak memory is that of the
+widest window of layers plus a few bytes per dead marking, and the
+multisets of forgotten states are freed even when they made a dead marking.
+
 What it keeps: the dead markings (every one is found, each reported once)
 and the boundedness section (integer and multiset bounds, updated at every
 state).  It keeps no graph, so home, liveness of transitions, fairness and
@@ -36,20 +44,125 @@ CTL are refused.
 
 from __future__ import annotations
 
+import hashlib
 import heapq
+import tempfile
 import time as _time
-from collections.abc import Callable
+from array import array
+from collections.abc import Callable, Iterator
 from typing import Any
 
 from cpn import MultiSet, State
+from cpn.encoding import decode_state, retyper
 
 from .errors import ReductionError, ReductionRefused
 
-__all__ = ["sweep_line", "SweepLineResult"]
+__all__ = ["sweep_line", "SweepLineResult", "DeadMarkings", "SPILL_BYTES"]
+
+#: dead markings' bytes kept in memory before they are spilled to a temporary file
+SPILL_BYTES = 8 << 20
 
 #: the store is rebuilt once it holds more multisets than SLACK + FACTOR x (live states x places)
 _REBUILD_SLACK = 256
 _REBUILD_FACTOR = 2
+
+
+class DeadMarkings:
+    """The dead markings a sweep found, as canonical bytes, in the order found, each once.
+
+    The bytes of the markings are appended to one buffer (and an 8-byte
+    offset per marking to an array); once the buffer holds *spill_bytes*
+    it is written to a temporary file, so the memory they take is 8 bytes
+    a marking plus at most *spill_bytes*.  A marking is decoded
+    (:func:`cpn.encoding.decode_state`) when asked for.  Duplicates can only
+    arise when a later sweep (after regress arcs) expands a state again:
+    from the second sweep on, a set of 16-byte digests finds them.
+    """
+
+    def __init__(self, net: Any, spill_bytes: int | None = None) -> None:
+        self._places = len(net.places)
+        self._retype = [retyper(p.colour_set) for p in net.places]
+        self.spill_bytes = SPILL_BYTES if spill_bytes is None else spill_bytes
+        self._starts = array("Q")
+        self._buf = bytearray()
+        self._file: Any = None          # a temporary file holding bytes 0 .. _in_file - 1
+        self._in_file = 0
+        self._seen: set[bytes] | None = None
+
+    def __len__(self) -> int:
+        return len(self._starts)
+
+    @property
+    def spilled(self) -> int:
+        """Bytes written to the temporary file (0: all in memory)."""
+        return self._in_file
+
+    def check_duplicates(self) -> None:
+        """From now on, skip markings already kept (a later sweep may find one again)."""
+        if self._seen is None:
+            self._seen = {hashlib.blake2b(c, digest_size=16).digest() for c in self.codes()}
+
+    def add(self, code: bytes) -> None:
+        if self._seen is not None:
+            d = hashlib.blake2b(code, digest_size=16).digest()
+            if d in self._seen:
+                return
+            self._seen.add(d)
+        self._starts.append(self._in_file + len(self._buf))
+        self._buf += code
+        if len(self._buf) >= self.spill_bytes:
+            if self._file is None:
+                self._file = tempfile.TemporaryFile(prefix="cpn-sweep-dead-")
+            self._file.seek(self._in_file)
+            self._file.write(self._buf)
+            self._in_file += len(self._buf)
+            self._buf = bytearray()
+
+    def _end(self, i: int) -> int:
+        return self._starts[i + 1] if i + 1 < len(self._starts) else self._in_file + len(self._buf)
+
+    def code(self, i: int) -> bytes:
+        """The bytes of dead marking *i* (from 0)."""
+        start, end = self._starts[i], self._end(i)
+        if start >= self._in_file:
+            return bytes(self._buf[start - self._in_file:end - self._in_file])
+        self._file.seek(start)
+        return self._file.read(end - start)
+
+    def codes(self) -> Iterator[bytes]:
+        """The bytes of every dead marking, in order (the file read in one pass)."""
+        n = len(self._starts)
+        i = 0
+        if self._file is not None:
+            self._file.seek(0)
+            data = self._file.read(self._in_file)
+            while i < n and self._starts[i] < self._in_file:
+                yield data[self._starts[i] - 0:self._end(i)]
+                i += 1
+        base = self._in_file
+        buf = bytes(self._buf)
+        while i < n:
+            yield buf[self._starts[i] - base:self._end(i) - base]
+            i += 1
+
+    def state(self, i: int) -> State:
+        """Dead marking *i* (from 0), decoded."""
+        return decode_state(self.code(i), self._places, self._retype)
+
+    def __iter__(self) -> Iterator[State]:
+        places, retype = self._places, self._retype
+        for c in self.codes():
+            yield decode_state(c, places, retype)
+
+    def nbytes(self) -> int:
+        """Bytes held in memory (the buffer and the offsets; the digests of a later sweep not counted)."""
+        return len(self._buf) + self._starts.itemsize * len(self._starts)
+
+    def __getstate__(self) -> dict:
+        d = dict(self.__dict__)
+        d["_buf"] = bytearray(b"".join(self.codes()))
+        d["_file"], d["_in_file"] = None, 0
+        return d
 
 
 class SweepLineResult:
@@ -93,7 +206,7 @@ class SweepLineResult:
         self.rebuilds = 0
         self.seconds = 0.0
         self.condensed = False
-        self._dead: dict[State, None] = {}
+        self._dead = DeadMarkings(net)
         self._bounds: Any = None
         self.info: dict[str, Any] = {}
 
@@ -112,13 +225,13 @@ class SweepLineResult:
 
     def state(self, n: int) -> State:
         """Dead marking number *n* (from 1): the only states a sweep keeps."""
-        dead = self.dead_states()
-        if not (isinstance(n, int) and 1 <= n <= len(dead)):
+        k = len(self._dead)
+        if not (isinstance(n, int) and 1 <= n <= k):
             from cpn import UnknownElementError
 
-            raise UnknownElementError(f"the sweep-line keeps the dead markings only: they are 1..{len(dead)}, "
+            raise UnknownElementError(f"the sweep-line keeps the dead markings only: they are 1..{k}, "
                                       f"not {n!r}")
-        return dead[n - 1]
+        return self._dead.state(n - 1)
 
     def boundedness(self) -> Any:
         """The boundedness section (:class:`analysis.report.Boundedness`)."""
@@ -291,6 +404,8 @@ def sweep_line(system: Any, net: Any, *, measure: Callable[[State], Any] | None 
     rebuild_at = _REBUILD_SLACK
     while roots and stop is None:
         res.sweeps += 1
+        if res.sweeps > 1:  # a state may be expanded again: keep each dead marking once
+            dead.check_duplicates()
         stored: dict[tuple, Any] = {}
         layers: dict[Any, list[tuple]] = {}
         heap: list = []
@@ -321,7 +436,7 @@ def sweep_line(system: Any, net: Any, *, measure: Callable[[State], Any] | None 
                 arcs += len(out)
                 bounds.add(marking)
                 if not out:
-                    dead[State(marking, s[-1])] = None
+                    dead.add(store.encode(s))
                 for _, s2 in out:
                     if s2 in stored:
                         continue
@@ -372,6 +487,8 @@ def sweep_line(system: Any, net: Any, *, measure: Callable[[State], Any] | None 
     res.info = {"peak states stored": res.peak_stored, "widest layer": res.widest_layer,
                 "layers": res.layers, "regress arcs": res.regress_arcs, "sweeps": res.sweeps,
                 "store rebuilds": res.rebuilds,
+                "dead markings kept": f"{len(dead)} ({dead.nbytes():,} bytes in memory"
+                                      + (f", {dead.spilled:,} in a temporary file)" if dead.spilled else ")"),
                 "counts exact": res.exact}
     return res
 
