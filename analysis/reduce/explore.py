@@ -169,8 +169,11 @@ def reduced_state_space(net: Any, reduce: Any, *, max_nodes: int | None = None, 
     chosen = specs(reduce)
     names = tuple(s.name for s in chosen)
     if backend == "compiled":
-        raise ReductionError(f"backend='compiled' does not run reductions (reduce={reduce!r}); use "
-                             f"backend='python' or 'auto'")
+        raise ReductionError(
+            f"backend='compiled' does not run reductions (reduce={reduce!r}): its kernel fires every enabled "
+            f"binding element of every state of a batch in machine code and interns the successors itself, "
+            f"so there is no point at which a stubborn subset, a canonical orbit representative or a sweep "
+            f"could be chosen per state; use backend='python' or 'auto' (docs/reductions.md, 'Backends')")
     note = f"reduce={'+'.join(names)!r} runs on the Python backend (the compiled backend explores full graphs)"
     system: Any = net
     info: dict[str, Any] = {}
