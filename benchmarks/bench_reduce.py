@@ -1,7 +1,7 @@
 """State-space reductions: stubborn sets and the sweep-line against full exploration.
 
     python benchmarks/bench_reduce.py                      # everything below
-    python benchmarks/bench_reduce.py --only philosophers  # or controller, symmetry, sweep
+    python benchmarks/bench_reduce.py --only philosophers  # or controller, symmetry, sweep, sweep-dead
     python benchmarks/bench_reduce.py --full-seconds 120   # cap each unreduced search for the deadlock
 
 * **Stubborn sets, dining philosophers** (``models.classic.philosophers.coloured``,
@@ -19,8 +19,12 @@
   and arcs and time, against the full state space (compiled backend) and the
   orbit sizes summed.
 * **The sweep-line, timed protocol** (``models.classic.timed_protocol``, no
-  losses, network delay 25..27, 3-5 packets): peak traced memory
-  (``tracemalloc``) and peak stored states against full exploration.
+  losses, network delay 25..27, 3-5 packets; ``--full-packets K``: the full
+  graph only up to K packets): peak traced memory (``tracemalloc``) and peak
+  stored states against full exploration.
+* **The sweep-line, many dead markings** (``--only sweep-dead``, :func:`many_dead`:
+  a narrow sweep with ten dead markings per layer; ``--steps``, ``--full-steps``):
+  the same figures, where the dead markings dominate the sweep's memory.
 """
 
 from __future__ import annotations
