@@ -154,11 +154,14 @@ def bench_sweep(packets_counts, full_up_to: int) -> None:
                  for k in packets_counts], full_up_to)
 
 
-def many_dead(steps: int, choices: int = 10, logs: int = 6):
+def many_dead(steps: int, choices: int = 10, logs: int = 6, tokens: str = "distinct"):
     """A timed net with a narrow sweep and many dead markings: a clock token ticks ``steps`` times
     (``@+1``); at every tick ``Stop`` may end the run with any of *choices* values, writing the
     tick and the value to *logs* places.  ``(steps + 1) * choices`` dead markings, layers of at most
-    ``choices + 1`` states."""
+    ``choices + 1`` states.  With ``tokens="distinct"`` log place *i* gets ``(n * i, v)``: every
+    dead marking has tokens of its own (and the best upper multiset bounds hold them all); with
+    ``"bits"`` it gets ``(bit i of n, v)``, one place per bit of *steps*: few distinct tokens, so
+    the dead markings themselves are what the sweep keeps."""
     import cpn
     from cpn import colours, var
 
@@ -173,16 +176,21 @@ def many_dead(steps: int, choices: int = 10, logs: int = 6):
     top.arc(tick, clock, lambda n: n + 1)
     stop = top.transition("Stop", variables=[v])
     top.arc(clock, stop, n)
-    for i in range(logs):
-        log = top.place(f"Log{i + 1}", PAIR)
-        top.arc(stop, log, lambda n, v, i=i: cpn.ms((n * (i + 1), v)))
-    return cpn.Net(top, name=f"ManyDead{steps}x{choices}")
+    if tokens == "bits":
+        for i in range(max(1, steps.bit_length())):
+            top.arc(stop, top.place(f"Bit{i}", PAIR), lambda n, v, i=i: cpn.ms(((n >> i) & 1, v)))
+    else:
+        for i in range(logs):
+            log = top.place(f"Log{i + 1}", PAIR)
+            top.arc(stop, log, lambda n, v, i=i: cpn.ms((n * (i + 1), v)))
+    return cpn.Net(top, name=f"ManyDead{steps}x{choices}{'' if tokens == 'distinct' else '-' + tokens}")
 
 
-def bench_sweep_dead(steps_counts, full_up_to: int) -> None:
-    warm = many_dead(2)
+def bench_sweep_dead(steps_counts, full_up_to: int, tokens: str = "distinct") -> None:
+    warm = many_dead(2, tokens=tokens)
     state_space(warm), state_space(warm, reduce="sweep")
-    _sweep_rows([(f"many_dead({s})", s, many_dead(s)) for s in steps_counts], full_up_to)
+    _sweep_rows([(f"many_dead({s}, tokens={tokens!r})", s, many_dead(s, tokens=tokens)) for s in steps_counts],
+                full_up_to)
 
 
 def main(argv=None) -> None:
@@ -198,6 +206,8 @@ def main(argv=None) -> None:
     ap.add_argument("--steps", type=int, nargs="+", default=[2000, 10000],
                     help="sizes of the many-dead-markings net (sweep-dead)")
     ap.add_argument("--full-steps", type=int, default=2000)
+    ap.add_argument("--dead-tokens", choices=("distinct", "bits"), default="distinct",
+                    help="the many-dead-markings net's log tokens (see many_dead)")
     a = ap.parse_args(argv)
     if a.only in (None, "philosophers"):
         print("\n## Stubborn sets: coloured dining philosophers\n")
@@ -213,7 +223,7 @@ def main(argv=None) -> None:
         bench_sweep(a.packets, a.full_packets)
     if a.only in (None, "sweep-dead"):
         print("\n## The sweep-line: many dead markings\n")
-        bench_sweep_dead(a.steps, a.full_steps)
+        bench_sweep_dead(a.steps, a.full_steps, a.dead_tokens)
 
 
 if __name__ == "__main__":
