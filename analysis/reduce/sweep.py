@@ -22,11 +22,12 @@ one interned multiset id per place), which is rebuilt with the live states
 only when it holds more than twice the multisets they can use, so that the
 multisets of forgotten states are freed too.
 
-The dead markings are kept compactly: each as its canonical bytes
-(:meth:`analysis.explore.store.StateStore.encode`, as the partitioned
-backends send states), appended to one buffer with an 8-byte offset per
+The dead markings are kept compactly (:class:`DeadMarkings`): each as a
+record of per-place numbers of the distinct multisets of dead markings
+(kept once, as canonical bytes) or the bytes themselves for a place whose
+multisets seldom repeat, appended to one buffer with an 8-byte offset per
 marking, and once the buffer holds :data:`SPILL_BYTES`, spilled to a
-temporary file (:class:`DeadMarkings`).  So the peak memory is that of the
+temporary file.  So the peak memory is that of the
 widest window of layers plus a few bytes per dead marking, and the
 multisets of forgotten states are freed even when they made a dead marking.
 
@@ -53,7 +54,7 @@ from collections.abc import Callable, Iterator
 from typing import Any
 
 from cpn import MultiSet, State
-from cpn.encoding import decode_state, retyper
+from cpn.encoding import Reader, decode_multiset, encode_value, retyper, write_uint
 
 from .errors import ReductionError, ReductionRefused
 
@@ -61,6 +62,8 @@ __all__ = ["sweep_line", "SweepLineResult", "DeadMarkings", "SPILL_BYTES"]
 
 #: dead markings' bytes kept in memory before they are spilled to a temporary file
 SPILL_BYTES = 8 << 20
+#: a place's multisets in dead markings are numbered until this many, then only while they repeat
+_NUMBER_FROM = 256
 
 #: the store is rebuilt once it holds more multisets than SLACK + FACTOR x (live states x places)
 _REBUILD_SLACK = 256
@@ -68,15 +71,22 @@ _REBUILD_FACTOR = 2
 
 
 class DeadMarkings:
-    """The dead markings a sweep found, as canonical bytes, in the order found, each once.
+    """The dead markings a sweep found, compactly, in the order found, each once.
 
-    The bytes of the markings are appended to one buffer (and an 8-byte
-    offset per marking to an array); once the buffer holds *spill_bytes*
-    it is written to a temporary file, so the memory they take is 8 bytes
-    a marking plus at most *spill_bytes*.  A marking is decoded
-    (:func:`cpn.encoding.decode_state`) when asked for.  Duplicates can only
-    arise when a later sweep (after regress arcs) expands a state again:
-    from the second sweep on, a set of 16-byte digests finds them.
+    Each place's multisets are numbered as they first occur in a dead
+    marking (their canonical bytes, :meth:`analysis.explore.store.PlaceTable.encoding`,
+    kept once); a dead marking is then a record of one varint per place and
+    its time, appended to one buffer (with an 8-byte offset per marking).
+    A place whose multisets seldom repeat (more than :data:`_NUMBER_FROM`
+    numbered, more than one new per two dead markings) has its further new
+    multisets written into the records instead (a 0, the length, the bytes).
+    Once the buffer holds *spill_bytes* it is written to a temporary file, so
+    the memory they take is a few bytes a marking, at most *spill_bytes* of
+    records, and the distinct multisets of dead markings.  A marking is
+    decoded (:func:`cpn.encoding.decode_multiset`) when asked for.
+    Duplicates can only arise when a later sweep (after regress arcs) expands
+    a state again: from the second sweep on, a set of 16-byte digests of the
+    records finds them.
     """
 
     def __init__(self, net: Any, spill_bytes: int | None = None) -> None:
@@ -88,6 +98,9 @@ class DeadMarkings:
         self._file: Any = None          # a temporary file holding bytes 0 .. _in_file - 1
         self._in_file = 0
         self._seen: set[bytes] | None = None
+        self._ids: list[dict[bytes, int]] = [{} for _ in range(self._places)]   # per place: code -> id
+        self._codes: list[list[bytes]] = [[] for _ in range(self._places)]      # per place: id -> code
+        self._inline = [False] * self._places   # a place whose multisets are written into the records
 
     def __len__(self) -> int:
         return len(self._starts)
@@ -102,7 +115,31 @@ class DeadMarkings:
         if self._seen is None:
             self._seen = {hashlib.blake2b(c, digest_size=16).digest() for c in self.codes()}
 
+    def add_key(self, store: Any, key: tuple) -> None:
+        """Keep the state of *key* in *store* (a dead marking)."""
+        rec = bytearray()
+        n = len(self._starts)
+        for p, (table, j) in enumerate(zip(store.tables, key[:-1])):
+            code = table.encoding(j)
+            ids = self._ids[p]
+            i = ids.get(code)
+            if i is None and not self._inline[p]:
+                if len(ids) >= _NUMBER_FROM and 2 * len(ids) > n:
+                    self._inline[p] = True       # this place's multisets seldom repeat: write them out
+                else:
+                    i = ids[code] = len(ids)
+                    self._codes[p].append(code)
+            if i is None:
+                rec.append(0)
+                write_uint(len(code), rec)
+                rec += code
+            else:
+                write_uint(i + 1, rec)
+        rec += encode_value(key[-1])
+        self.add(bytes(rec))
+
     def add(self, code: bytes) -> None:
+        """Keep the record *code* (see :meth:`add_key`)."""
         if self._seen is not None:
             d = hashlib.blake2b(code, digest_size=16).digest()
             if d in self._seen:
@@ -122,7 +159,7 @@ class DeadMarkings:
         return self._starts[i + 1] if i + 1 < len(self._starts) else self._in_file + len(self._buf)
 
     def code(self, i: int) -> bytes:
-        """The bytes of dead marking *i* (from 0)."""
+        """The record of dead marking *i* (from 0)."""
         start, end = self._starts[i], self._end(i)
         if start >= self._in_file:
             return bytes(self._buf[start - self._in_file:end - self._in_file])
@@ -130,7 +167,7 @@ class DeadMarkings:
         return self._file.read(end - start)
 
     def codes(self) -> Iterator[bytes]:
-        """The bytes of every dead marking, in order (the file read in one pass)."""
+        """The records of every dead marking, in order (the file read in one pass)."""
         n = len(self._starts)
         i = 0
         if self._file is not None:
@@ -145,18 +182,34 @@ class DeadMarkings:
             yield buf[self._starts[i] - base:self._end(i) - base]
             i += 1
 
+    def _decode(self, rec: bytes, cache: dict) -> State:
+        r = Reader(rec)
+        marking = []
+        for p in range(self._places):
+            i = r.varint()
+            if not i:
+                marking.append(decode_multiset(r.raw(r.varint()), self._retype[p]))
+                continue
+            m = cache.get((p, i))
+            if m is None:
+                m = cache[(p, i)] = decode_multiset(self._codes[p][i - 1], self._retype[p])
+            marking.append(m)
+        return State(tuple(marking), r.value())
+
     def state(self, i: int) -> State:
         """Dead marking *i* (from 0), decoded."""
-        return decode_state(self.code(i), self._places, self._retype)
+        return self._decode(self.code(i), {})
 
     def __iter__(self) -> Iterator[State]:
-        places, retype = self._places, self._retype
+        cache: dict = {}   # the markings decoded share their multisets, as in a store
         for c in self.codes():
-            yield decode_state(c, places, retype)
+            yield self._decode(c, cache)
 
     def nbytes(self) -> int:
-        """Bytes held in memory (the buffer and the offsets; the digests of a later sweep not counted)."""
-        return len(self._buf) + self._starts.itemsize * len(self._starts)
+        """Bytes held in memory: the records' buffer and offsets, and the distinct multisets' codes
+        (not counting the objects' own overhead, or the digests of a later sweep)."""
+        return (len(self._buf) + self._starts.itemsize * len(self._starts)
+                + sum(len(c) for codes in self._codes for c in codes))
 
     def __getstate__(self) -> dict:
         d = dict(self.__dict__)
@@ -436,7 +489,7 @@ def sweep_line(system: Any, net: Any, *, measure: Callable[[State], Any] | None 
                 arcs += len(out)
                 bounds.add(marking)
                 if not out:
-                    dead.add(store.encode(s))
+                    dead.add_key(store, s)
                 for _, s2 in out:
                     if s2 in stored:
                         continue

@@ -99,3 +99,6 @@ def test_memory_per_dead_marking_is_small():
     sw = state_space(cpn.Net(top), reduce="sweep")
     assert len(sw.dead_markings()) == 301 and sw.widest_layer <= 3
     assert sw._dead.nbytes() < 301 * 64
+    assert any(sw._dead._inline)   # the log places' multisets never repeat: written into the records
+    full = state_space(cpn.Net(top))
+    assert set(sw.dead_states()) == set(_dead(full))
