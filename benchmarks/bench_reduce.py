@@ -154,6 +154,22 @@ def bench_sweep(packets_counts, full_up_to: int) -> None:
                  for k in packets_counts], full_up_to)
 
 
+def bench_sweep_rss(packets: int) -> None:
+    """The sweep of the timed protocol in this (fresh) process, without tracemalloc: the growth of
+    the maximum resident set (for sizes where tracemalloc is too slow)."""
+    import resource
+
+    net = timed_protocol.net(packets=tuple("abcdefgh"[:packets]), net_delay=(25, 27), success=10)
+    base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    t = time.perf_counter()
+    sw = state_space(net, reduce="sweep")
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    print(f"timed protocol, {packets} packets: {sw.num_nodes:,} nodes / {sw.num_arcs:,} arcs, "
+          f"{len(sw.dead_markings()):,} dead markings, widest layer {sw.widest_layer:,}, peak stored "
+          f"{sw.peak_stored:,}; max RSS {peak / 1024:.1f} MB (before the sweep {base / 1024:.1f} MB), "
+          f"{time.perf_counter() - t:.1f} s; dead markings kept: {sw.info.get('dead markings kept', 'as States')}")
+
+
 def many_dead(steps: int, choices: int = 10, logs: int = 6, tokens: str = "distinct"):
     """A timed net with a narrow sweep and many dead markings: a clock token ticks ``steps`` times
     (``@+1``); at every tick ``Stop`` may end the run with any of *choices* values, writing the
@@ -195,7 +211,7 @@ def bench_sweep_dead(steps_counts, full_up_to: int, tokens: str = "distinct") ->
 
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--only", choices=("philosophers", "controller", "symmetry", "sweep", "sweep-dead"))
+    ap.add_argument("--only", choices=("philosophers", "controller", "symmetry", "sweep", "sweep-dead", "sweep-rss"))
     ap.add_argument("--mcc", type=Path, default=Path(__file__).resolve().parents[1].parent / "shared" / "reference" / "mcc",
                     help="the MCC models (default ../shared/reference/mcc)")
     ap.add_argument("--instances", nargs="+", default=["Philosophers-COL-000010", "SharedMemory-COL-000010"])
@@ -224,6 +240,9 @@ def main(argv=None) -> None:
     if a.only in (None, "sweep-dead"):
         print("\n## The sweep-line: many dead markings\n")
         bench_sweep_dead(a.steps, a.full_steps, a.dead_tokens)
+    if a.only == "sweep-rss":  # alone in its process: one sweep per packet count given
+        for k in a.packets:
+            bench_sweep_rss(k)
 
 
 if __name__ == "__main__":
