@@ -22,6 +22,15 @@ one interned multiset id per place), which is rebuilt with the live states
 only when it holds more than twice the multisets they can use, so that the
 multisets of forgotten states are freed too.
 
+The dead markings are kept compactly (:class:`DeadMarkings`): each as a
+record of per-place numbers of the distinct multisets of dead markings
+(kept once, as canonical bytes) or the bytes themselves for a place whose
+multisets seldom repeat, appended to one buffer with an 8-byte offset per
+marking, and once the buffer holds :data:`SPILL_BYTES`, spilled to a
+temporary file.  So the peak memory is that of the
+widest window of layers plus a few bytes per dead marking, and the
+multisets of forgotten states are freed even when they made a dead marking.
+
 What it keeps: the dead markings (every one is found, each reported once)
 and the boundedness section (integer and multiset bounds, updated at every
 state).  It keeps no graph, so home, liveness of transitions, fairness and
@@ -36,20 +45,177 @@ CTL are refused.
 
 from __future__ import annotations
 
+import hashlib
 import heapq
+import tempfile
 import time as _time
-from collections.abc import Callable
+from array import array
+from collections.abc import Callable, Iterator
 from typing import Any
 
 from cpn import MultiSet, State
+from cpn.encoding import Reader, decode_multiset, encode_value, retyper, write_uint
 
 from .errors import ReductionError, ReductionRefused
 
-__all__ = ["sweep_line", "SweepLineResult"]
+__all__ = ["sweep_line", "SweepLineResult", "DeadMarkings", "SPILL_BYTES"]
+
+#: dead markings' bytes kept in memory before they are spilled to a temporary file
+SPILL_BYTES = 8 << 20
+#: a place's multisets in dead markings are numbered until this many, then only while they repeat
+_NUMBER_FROM = 256
 
 #: the store is rebuilt once it holds more multisets than SLACK + FACTOR x (live states x places)
 _REBUILD_SLACK = 256
 _REBUILD_FACTOR = 2
+
+
+class DeadMarkings:
+    """The dead markings a sweep found, compactly, in the order found, each once.
+
+    Each place's multisets are numbered as they first occur in a dead
+    marking (their canonical bytes, :meth:`analysis.explore.store.PlaceTable.encoding`,
+    kept once); a dead marking is then a record of one varint per place and
+    its time, appended to one buffer (with an 8-byte offset per marking).
+    A place whose multisets seldom repeat (more than :data:`_NUMBER_FROM`
+    numbered, more than one new per two dead markings) has its further new
+    multisets written into the records instead (a 0, the length, the bytes).
+    Once the buffer holds *spill_bytes* it is written to a temporary file, so
+    the memory they take is a few bytes a marking, at most *spill_bytes* of
+    records, and the distinct multisets of dead markings.  A marking is
+    decoded (:func:`cpn.encoding.decode_multiset`) when asked for.
+    Duplicates can only arise when a later sweep (after regress arcs) expands
+    a state again: from the second sweep on, a set of 16-byte digests of the
+    records finds them.
+    """
+
+    def __init__(self, net: Any, spill_bytes: int | None = None) -> None:
+        self._places = len(net.places)
+        self._retype = [retyper(p.colour_set) for p in net.places]
+        self.spill_bytes = SPILL_BYTES if spill_bytes is None else spill_bytes
+        self._starts = array("Q")
+        self._buf = bytearray()
+        self._file: Any = None          # a temporary file holding bytes 0 .. _in_file - 1
+        self._in_file = 0
+        self._seen: set[bytes] | None = None
+        self._ids: list[dict[bytes, int]] = [{} for _ in range(self._places)]   # per place: code -> id
+        self._codes: list[list[bytes]] = [[] for _ in range(self._places)]      # per place: id -> code
+        self._inline = [False] * self._places   # a place whose multisets are written into the records
+
+    def __len__(self) -> int:
+        return len(self._starts)
+
+    @property
+    def spilled(self) -> int:
+        """Bytes written to the temporary file (0: all in memory)."""
+        return self._in_file
+
+    def check_duplicates(self) -> None:
+        """From now on, skip markings already kept (a later sweep may find one again)."""
+        if self._seen is None:
+            self._seen = {hashlib.blake2b(c, digest_size=16).digest() for c in self.codes()}
+
+    def add_key(self, store: Any, key: tuple) -> None:
+        """Keep the state of *key* in *store* (a dead marking)."""
+        rec = bytearray()
+        n = len(self._starts)
+        for p, (table, j) in enumerate(zip(store.tables, key[:-1])):
+            code = table.encoding(j)
+            ids = self._ids[p]
+            i = ids.get(code)
+            if i is None and not self._inline[p]:
+                if len(ids) >= _NUMBER_FROM and 2 * len(ids) > n:
+                    self._inline[p] = True       # this place's multisets seldom repeat: write them out
+                else:
+                    i = ids[code] = len(ids)
+                    self._codes[p].append(code)
+            if i is None:
+                rec.append(0)
+                write_uint(len(code), rec)
+                rec += code
+            else:
+                write_uint(i + 1, rec)
+        rec += encode_value(key[-1])
+        self.add(bytes(rec))
+
+    def add(self, code: bytes) -> None:
+        """Keep the record *code* (see :meth:`add_key`)."""
+        if self._seen is not None:
+            d = hashlib.blake2b(code, digest_size=16).digest()
+            if d in self._seen:
+                return
+            self._seen.add(d)
+        self._starts.append(self._in_file + len(self._buf))
+        self._buf += code
+        if len(self._buf) >= self.spill_bytes:
+            if self._file is None:
+                self._file = tempfile.TemporaryFile(prefix="cpn-sweep-dead-")
+            self._file.seek(self._in_file)
+            self._file.write(self._buf)
+            self._in_file += len(self._buf)
+            self._buf = bytearray()
+
+    def _end(self, i: int) -> int:
+        return self._starts[i + 1] if i + 1 < len(self._starts) else self._in_file + len(self._buf)
+
+    def code(self, i: int) -> bytes:
+        """The record of dead marking *i* (from 0)."""
+        start, end = self._starts[i], self._end(i)
+        if start >= self._in_file:
+            return bytes(self._buf[start - self._in_file:end - self._in_file])
+        self._file.seek(start)
+        return self._file.read(end - start)
+
+    def codes(self) -> Iterator[bytes]:
+        """The records of every dead marking, in order (the file read in one pass)."""
+        n = len(self._starts)
+        i = 0
+        if self._file is not None:
+            self._file.seek(0)
+            data = self._file.read(self._in_file)
+            while i < n and self._starts[i] < self._in_file:
+                yield data[self._starts[i] - 0:self._end(i)]
+                i += 1
+        base = self._in_file
+        buf = bytes(self._buf)
+        while i < n:
+            yield buf[self._starts[i] - base:self._end(i) - base]
+            i += 1
+
+    def _decode(self, rec: bytes, cache: dict) -> State:
+        r = Reader(rec)
+        marking = []
+        for p in range(self._places):
+            i = r.varint()
+            if not i:
+                marking.append(decode_multiset(r.raw(r.varint()), self._retype[p]))
+                continue
+            m = cache.get((p, i))
+            if m is None:
+                m = cache[(p, i)] = decode_multiset(self._codes[p][i - 1], self._retype[p])
+            marking.append(m)
+        return State(tuple(marking), r.value())
+
+    def state(self, i: int) -> State:
+        """Dead marking *i* (from 0), decoded."""
+        return self._decode(self.code(i), {})
+
+    def __iter__(self) -> Iterator[State]:
+        cache: dict = {}   # the markings decoded share their multisets, as in a store
+        for c in self.codes():
+            yield self._decode(c, cache)
+
+    def nbytes(self) -> int:
+        """Bytes held in memory: the records' buffer and offsets, and the distinct multisets' codes
+        (not counting the objects' own overhead, or the digests of a later sweep)."""
+        return (len(self._buf) + self._starts.itemsize * len(self._starts)
+                + sum(len(c) for codes in self._codes for c in codes))
+
+    def __getstate__(self) -> dict:
+        d = dict(self.__dict__)
+        d["_buf"] = bytearray(b"".join(self.codes()))
+        d["_file"], d["_in_file"] = None, 0
+        return d
 
 
 class SweepLineResult:
@@ -93,7 +259,7 @@ class SweepLineResult:
         self.rebuilds = 0
         self.seconds = 0.0
         self.condensed = False
-        self._dead: dict[State, None] = {}
+        self._dead = DeadMarkings(net)
         self._bounds: Any = None
         self.info: dict[str, Any] = {}
 
@@ -112,13 +278,13 @@ class SweepLineResult:
 
     def state(self, n: int) -> State:
         """Dead marking number *n* (from 1): the only states a sweep keeps."""
-        dead = self.dead_states()
-        if not (isinstance(n, int) and 1 <= n <= len(dead)):
+        k = len(self._dead)
+        if not (isinstance(n, int) and 1 <= n <= k):
             from cpn import UnknownElementError
 
-            raise UnknownElementError(f"the sweep-line keeps the dead markings only: they are 1..{len(dead)}, "
+            raise UnknownElementError(f"the sweep-line keeps the dead markings only: they are 1..{k}, "
                                       f"not {n!r}")
-        return dead[n - 1]
+        return self._dead.state(n - 1)
 
     def boundedness(self) -> Any:
         """The boundedness section (:class:`analysis.report.Boundedness`)."""
@@ -291,6 +457,8 @@ def sweep_line(system: Any, net: Any, *, measure: Callable[[State], Any] | None 
     rebuild_at = _REBUILD_SLACK
     while roots and stop is None:
         res.sweeps += 1
+        if res.sweeps > 1:  # a state may be expanded again: keep each dead marking once
+            dead.check_duplicates()
         stored: dict[tuple, Any] = {}
         layers: dict[Any, list[tuple]] = {}
         heap: list = []
@@ -321,7 +489,7 @@ def sweep_line(system: Any, net: Any, *, measure: Callable[[State], Any] | None 
                 arcs += len(out)
                 bounds.add(marking)
                 if not out:
-                    dead[State(marking, s[-1])] = None
+                    dead.add_key(store, s)
                 for _, s2 in out:
                     if s2 in stored:
                         continue
@@ -372,6 +540,8 @@ def sweep_line(system: Any, net: Any, *, measure: Callable[[State], Any] | None 
     res.info = {"peak states stored": res.peak_stored, "widest layer": res.widest_layer,
                 "layers": res.layers, "regress arcs": res.regress_arcs, "sweeps": res.sweeps,
                 "store rebuilds": res.rebuilds,
+                "dead markings kept": f"{len(dead)} ({dead.nbytes():,} bytes in memory"
+                                      + (f", {dead.spilled:,} in a temporary file)" if dead.spilled else ")"),
                 "counts exact": res.exact}
     return res
 
