@@ -200,6 +200,16 @@ def make_random(seed: int | np.random.SeedSequence | None) -> tuple[random.Rando
     return random.Random(value), entropy
 
 
+
+def _notify(monitors: Any, net: Any, be: BindingElement, state: State) -> str | None:
+    """Let every monitor of the fired transition observe the step (all of them, in order);
+    the name of the first breakpoint that fired, or None."""
+    hit = None
+    for mon in monitors:
+        if mon.step(net, be, state) and hit is None:
+            hit = mon.name
+    return hit
+
 class Simulator:
     """Simulate a net: random automatic runs or step-by-step use.
 
@@ -515,10 +525,7 @@ class Simulator:
                 if status == 2:
                     state = State(ks.sync(), 0)
                     self.state = state
-                    hit = None
-                    for mon in triggers[be.transition.index]:
-                        if mon.step(net, be, state) and hit is None:
-                            hit = mon.name
+                    hit = _notify(triggers[be.transition.index], net, be, state)
                     if hit is not None:
                         reason, bp = "breakpoint", hit
                         break
@@ -649,10 +656,7 @@ class Simulator:
                     log.append(LogEntry(first + done, t, be))
                 mons = triggers[j]
                 if mons:
-                    hit = None
-                    for mon in mons:
-                        if mon.step(net, be, state) and hit is None:
-                            hit = mon.name
+                    hit = _notify(mons, net, be, state)
                     if hit is not None:
                         reason, bp = "breakpoint", hit
                         break
@@ -847,10 +851,7 @@ class Simulator:
                     log.append(LogEntry(first + done, t, be))
                 mons = triggers[j]
                 if mons:
-                    hit = None
-                    for mon in mons:
-                        if mon.step(net, be, state) and hit is None:
-                            hit = mon.name
+                    hit = _notify(mons, net, be, state)
                     if hit is not None:
                         reason, bp = "breakpoint", hit
                         break
