@@ -1,15 +1,17 @@
 """Benchmark: the compiled backend on the Model Checking Contest's P/T nets of the scale issue.
 
-Run ``python benchmarks/bench_pt.py [INSTANCE ...] [--python-nodes N] [--no-report]``.
+Run ``python benchmarks/bench_pt.py [INSTANCE ...] [--python-nodes N] [--no-report] [--repeat K]``.
 
 Per instance (default: Philosophers-PT-000010, TokenRing-PT-010,
 SharedMemory-PT-000010, Kanban-PT-00005, FMS-PT-00005 from
 ``../shared/reference/mcc``) it prints:
 
 - ``load s``: wall seconds of :func:`cpn.pnml.load`;
+- ``unfold s``: CPU seconds of :func:`cpn.unfold.unfold` (load-time work, made once per net);
 - the compiled backend's full exploration: states, arcs, CPU seconds
-  (``time.process_time`` around :func:`analysis.state_space`, after a short
-  warm-up run so that loading numba's cached kernels is not counted), states
+  (``time.process_time`` around the exploration of the unfolding, the best of
+  ``--repeat`` runs after a short warm-up run so that loading numba's cached
+  kernels is not counted), states
   per CPU second, and the bytes it holds per state and per arc (its arrays
   trimmed to what was found, from ``ss.backend_info``: packed rows, the hash
   table, the first arc and parent arc of each node; target and binding
@@ -39,21 +41,28 @@ import tracemalloc
 from pathlib import Path
 
 from analysis import state_space
+from analysis.explore.compiled import compiled_state_space
 from cpn import pnml
+from cpn.unfold import unfold
 
 MCC = Path(__file__).resolve().parents[1].parent / "shared" / "reference" / "mcc"
 DEFAULT = ["Philosophers-PT-000010", "TokenRing-PT-010", "SharedMemory-PT-000010", "Kanban-PT-00005",
            "FMS-PT-00005"]
 
 
-def compiled_run(net) -> dict:
-    state_space(net, backend="compiled", max_nodes=2000, progress=False)  # warm-up: kernels loaded
-    gc.collect()
+def compiled_run(net, repeat: int = 1) -> dict:
     c0 = time.process_time()
-    ss = state_space(net, backend="compiled", progress=False)
-    cpu = time.process_time() - c0
+    u = unfold(net)
+    unfolding = time.process_time() - c0
+    compiled_state_space(net, u, max_nodes=2000, progress=False)  # warm-up: kernels loaded
+    cpu = float("inf")
+    for _ in range(repeat):
+        gc.collect()
+        c0 = time.process_time()
+        ss = compiled_state_space(net, u, progress=False)
+        cpu = min(cpu, time.process_time() - c0)
     info = ss.backend_info
-    return {"states": ss.num_nodes, "arcs": ss.num_arcs, "status": ss.status, "cpu": cpu,
+    return {"states": ss.num_nodes, "arcs": ss.num_arcs, "status": ss.status, "cpu": cpu, "unfold": unfolding,
             "rate": ss.num_nodes / cpu, "words": info["words per state"],
             "b_state": info["bytes for nodes"] / max(1, ss.num_nodes),
             "b_arc": info["bytes for arcs"] / max(1, ss.num_arcs), "peak_mb": info["peak bytes"] / 2**20}
@@ -91,12 +100,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--mcc", type=Path, default=MCC)
     ap.add_argument("--python-nodes", type=int, default=20000, help="states the Python backend explores (0: skip)")
     ap.add_argument("--no-report", action="store_true", help="skip the cpn report wall time")
+    ap.add_argument("--repeat", type=int, default=1, help="compiled explorations timed; the best counts")
     args = ap.parse_args(argv)
     if not args.mcc.is_dir():
         print(f"MCC folder {args.mcc} is missing", file=sys.stderr)
         return 2
     expected = json.loads((args.mcc / "expected.json").read_text())
-    print(f"{'instance':24s} {'load s':>6s} {'states':>9s} {'arcs':>10s} {'CPU s':>6s} {'states/s':>9s} "
+    print(f"{'instance':24s} {'load s':>6s} {'unfold':>6s} {'states':>9s} {'arcs':>10s} {'CPU s':>6s} {'states/s':>9s} "
           f"{'B/state':>7s} {'B/arc':>5s} {'peak MB':>7s} {'check':>5s} | {'py states/s':>11s} {'py B/state':>10s} "
           f"{'ratio':>6s} | {'report s':>8s}")
     for name in args.instances:
@@ -104,13 +114,13 @@ def main(argv: list[str] | None = None) -> int:
         t0 = time.perf_counter()
         net = pnml.load(path)
         load = time.perf_counter() - t0
-        c = compiled_run(net)
+        c = compiled_run(net, args.repeat)
         e = expected.get(name, {})
         check = "-" if "states" not in e else (
             "OK" if (c["states"], c["arcs"]) == (e["states"], e.get("edges", c["arcs"])) else "WRONG")
         py = python_run(net, args.python_nodes) if args.python_nodes else None
         rep = None if args.no_report else report_wall(path)
-        line = (f"{name:24s} {load:6.2f} {c['states']:9d} {c['arcs']:10d} {c['cpu']:6.2f} {c['rate']:9.0f} "
+        line = (f"{name:24s} {load:6.2f} {c['unfold']:6.2f} {c['states']:9d} {c['arcs']:10d} {c['cpu']:6.2f} {c['rate']:9.0f} "
                 f"{c['b_state']:7.1f} {c['b_arc']:5.1f} {c['peak_mb']:7.0f} {check:>5s} | ")
         line += (f"{py['rate']:11.0f} {py['b_state']:10.0f} {c['rate'] / py['rate']:5.0f}x | " if py else
                  f"{'-':>11s} {'-':>10s} {'-':>6s} | ")

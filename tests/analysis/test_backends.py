@@ -168,11 +168,19 @@ def test_infinite_spaces_agree_up_to_a_limit(name):
     assert_same(py, co)
 
 
-def test_growing_counts_widen_the_fields():
-    co = state_space(growing_net(), backend="compiled", max_nodes=2000)
+def test_growing_counts_widen_the_fields(monkeypatch):
+    from analysis.explore.compiled.layout import Layout
+
+    net = growing_net()
+    filled = state_space(net, backend="compiled", max_nodes=2000)
+    # fields as narrow as the counts first need (no spare bits spread), so that they must widen
+    monkeypatch.setattr(Layout, "filled", lambda self: self)
+    co = state_space(net, backend="compiled", max_nodes=2000)
     assert co.backend_info["widenings"] >= 3  # 1 -> 4 -> 8 -> 16 bits for place Q
+    assert filled.backend_info["widenings"] < co.backend_info["widenings"]  # the spare bits were used
     q = co.net.place_index("Q")
     assert max(co.state(n).marking[q].size for n in co.nodes()) > 1000
+    assert_same(filled, co)
 
 
 def test_counts_past_the_kernel_fall_back_or_fail_clearly():

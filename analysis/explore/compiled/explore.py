@@ -36,6 +36,7 @@ from .layout import Layout
 __all__ = ["CompiledExplorer", "CompiledStore", "CompiledArcs", "CountOverflow"]
 
 _BATCH_SECONDS = 0.1
+_TUNE_AFTER = 4096  # states found before the triggers are chosen from how often each slot is marked
 
 class CountOverflow(CPNError, OverflowError):
     """A token count the compiled backend cannot hold (more than 2**63 - 1)."""
@@ -51,7 +52,7 @@ class CompiledExplorer:
         most = np.array(unfolding.initial, dtype=np.int64)
         up = unfolding.eff_delta > 0
         np.maximum.at(most, unfolding.eff_slot[up], unfolding.eff_delta[up])
-        self.layout = Layout.for_counts(most)
+        self.layout = Layout.for_counts(most).filled()
         rows = max(1024, 2 * U + 2)
         self.states = np.zeros((rows, self.layout.nwords), dtype=np.uint64)
         self.table = _table(_pow2(rows * 2), self.layout.nwords)
@@ -65,6 +66,7 @@ class CompiledExplorer:
         self.counts = np.array([1, 0, 0, 0], dtype=np.int64)  # next node, states, arcs, elements
         self.info = np.zeros(2, dtype=np.int64)
         self.widenings = 0
+        self._tuned = False
         # partitions (see :meth:`partition`): one by default, and empty outbox arrays
         self.nparts, self.me = 1, 0
         self.own_r = np.zeros(0, dtype=np.uint64)
@@ -83,6 +85,7 @@ class CompiledExplorer:
             self._group_of = np.repeat(np.arange(len(u.group_ptr) - 1), np.diff(u.group_ptr)).astype(np.int64)
             self._inh_weight = u.inh_weight.astype(np.uint64)  # below 2**62 (cpn.unfold)
             self._triggers = _triggers(u)
+        self._bit_slot = _bit_slots(lay)
         sh = lay.shift[u.pre_slot].astype(np.uint64)
         self._pre = (lay.word[u.pre_slot], lay.mask[u.pre_slot] << sh, u.pre_count.astype(np.uint64) << sh)
         sh = lay.shift[u.eff_slot].astype(np.uint64)
@@ -91,6 +94,19 @@ class CompiledExplorer:
         down = np.where(d < 0, -d, 0).astype(np.uint64)
         self._eff = (lay.word[u.eff_slot], up << sh, down << sh, lay.mask[u.eff_slot] << sh, u.eff_slot)
 
+    def tune_triggers(self, sample: int = 1 << 16) -> None:
+        """Choose each unfolded transition's trigger slot (see :func:`_triggers`)
+        from how often each slot is marked in the first *sample* states found.
+        Which transitions are enabled, and their order, do not change."""
+        n = min(int(self.counts[1]), sample)
+        self._tuned = True
+        if n == 0 or self.u.num_slots == 0:
+            return
+        lay = self.layout
+        counts = np.zeros((n, self.u.num_slots), dtype=np.int64)
+        K.unpack_rows(self.states, 0, n, lay.word, lay.shift, lay.mask, 0, self.u.num_slots, counts)
+        self._triggers = _triggers(self.u, (counts > 0).mean(axis=0))
+
     def _expand(self, limit_nodes: int, limit_arcs: int, batch: int) -> int:
         u, lay = self.u, self.layout
         return K.expand(
@@ -98,7 +114,7 @@ class CompiledExplorer:
             self.arc_dst, self.arc_bid, self.rank, self.elems,
             self._group_of, u.pre_ptr, *self._pre, u.eff_ptr, *self._eff,
             u.inh_ptr, u.inh_lo, u.inh_hi, self._inh_weight, u.rst_ptr, u.rst_lo, u.rst_hi,
-            lay.word, lay.shift, lay.mask, *self._triggers,
+            lay.word, lay.shift, lay.mask, *self._triggers, self._bit_slot,
             limit_nodes, limit_arcs, batch, self.info,
             self.nparts, self.me, self.own_r, self.own_d, self.out_rows, self.out_owner, self.out_n,
             self.out_cache)
@@ -177,7 +193,7 @@ class CompiledExplorer:
             raise CountOverflow(
                 f"place {self._slot_name(slot)} would hold {need} tokens, more than the compiled backend "
                 f"counts (2**63 - 1); backend='python' counts without bound") from None
-        self.relayout(new)
+        self.relayout(new.filled() if new.nwords > old.nwords else new)
 
     def relayout(self, new: Layout) -> None:
         """Re-lay every stored row (and the outbox's) into the wider layout *new*."""
@@ -223,6 +239,8 @@ class CompiledExplorer:
         try:
             while True:
                 t = _time.perf_counter()
+                if not self._tuned and int(self.counts[1]) >= _TUNE_AFTER:
+                    self.tune_triggers()
                 status = self._expand(limit_nodes, limit_arcs, batch)
                 dt = _time.perf_counter() - t
                 if status == K.DONE:
@@ -303,25 +321,50 @@ class CompiledExplorer:
         return {"nodes": nodes, "arcs": self.arc_dst.nbytes + self.arc_bid.nbytes}
 
 
-def _triggers(u: Unfolding) -> tuple:
+def _bit_slots(lay: Layout) -> np.ndarray:
+    """The slot of each bit of a packed row (``64 * word + bit``; -1 for bits no field uses)."""
+    out = np.full(64 * lay.nwords, -1, dtype=np.int64)
+    for s in range(len(lay.widths)):
+        lo = 64 * int(lay.word[s]) + int(lay.shift[s])
+        out[lo:lo + int(lay.widths[s])] = s
+    return out
+
+
+def _triggers(u: Unfolding, marked: np.ndarray | None = None) -> tuple:
     """``(trig_ptr, trig_u, always_u, use)``: each unfolded transition listed
-    under one slot it demands (the one whose place has the most colours, so
-    the least often marked), those demanding nothing apart; used when there
-    are many more unfolded transitions than slots."""
+    under one slot it demands, those demanding nothing apart.
+
+    The slot is the least often marked one: by *marked* (per slot, the share
+    of the states found so far that mark it) when given, else the one whose
+    place has the most colours.  Triggers are used when they are expected to
+    leave fewer than half of the unfolded transitions to check (with
+    *marked*), else when there are more than twice as many unfolded
+    transitions as slots.  They change which transitions are checked, never
+    which are enabled nor their order."""
     S, U = u.num_slots, u.num_transitions
-    colours = np.diff(u.place_lo)[u.slot_place] if S else np.zeros(0, dtype=np.int64)
+    sampled = marked is not None
+    if marked is None:
+        marked = 1.0 / np.maximum(1, np.diff(u.place_lo)[u.slot_place]) if S else np.zeros(0)
     trig = np.full(U, -1, dtype=np.int64)
-    for t in range(U):
-        a, b = u.pre_ptr[t], u.pre_ptr[t + 1]
-        if b > a:
-            slots = u.pre_slot[a:b]
-            trig[t] = slots[np.argmax(colours[slots])]
+    counts = np.diff(u.pre_ptr)
+    has = np.flatnonzero(counts > 0)
+    if len(has):
+        # per transition, its pre slot of least share (the first of equals): a segmented arg-min
+        share = marked[u.pre_slot]
+        owner = np.repeat(np.arange(U), counts)
+        order = np.lexsort((np.arange(len(share)), share, owner))
+        firsts = order[np.searchsorted(owner[order], has)]
+        trig[has] = u.pre_slot[firsts]
     listed = np.flatnonzero(trig >= 0)
     order = listed[np.argsort(trig[listed], kind="stable")]
     trig_u = order.astype(np.int64)
     trig_ptr = np.searchsorted(trig[order], np.arange(S + 1)).astype(np.int64)
     always = np.flatnonzero(trig < 0).astype(np.int64)
-    return trig_ptr, trig_u, always, U > 2 * S
+    if sampled and len(listed):
+        use = float(marked[trig[listed]].sum()) + len(always) < U / 2
+    else:
+        use = U > 2 * S
+    return trig_ptr, trig_u, always, bool(use)
 
 
 def _table(size: int, nwords: int) -> np.ndarray:

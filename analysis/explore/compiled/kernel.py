@@ -22,7 +22,12 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
+from llvmlite import ir
+from llvmlite.binding import llvm_version_info
+from numba import types
+from numba.core import cgutils
 from numba.cpython.unsafe.numbers import trailing_zeros
+from numba.extending import intrinsic
 
 # status codes of expand()
 DONE = 0          # the frontier is empty: the space is complete
@@ -35,6 +40,33 @@ OVERFLOW = 5      # a count would not fit its field: info[0] is the slot
 _M1 = np.uint64(0xBF58476D1CE4E5B9)
 _M2 = np.uint64(0x94D049BB133111EB)
 _GOLD = np.uint64(0x9E3779B97F4A7C15)
+
+
+# the intrinsic's name: mangled by the pointer type before LLVM's opaque pointers (LLVM 15)
+_PREFETCH = "llvm.prefetch.p0" if llvm_version_info >= (15,) else "llvm.prefetch.p0i8"
+
+
+@intrinsic
+def _prefetch_row(typingctx, table, i):
+    """Prefetch ``table[i, 0]`` into the caches (LLVM's ``prefetch``: a hint
+    that neither waits for the memory nor can fault)."""
+    sig = types.void(table, i)
+
+    def codegen(context, builder, signature, args):
+        aryty = signature.args[0]
+        ary = context.make_array(aryty)(context, builder, args[0])
+        zero = context.get_constant(types.intp, 0)
+        idx = builder.zext(args[1], ir.IntType(64)) if args[1].type.width < 64 else args[1]
+        ptr = cgutils.get_item_pointer(context, builder, aryty, ary, [idx, zero], wraparound=False)
+        i8p = ir.IntType(8).as_pointer()
+        i32 = ir.IntType(32)
+        fnty = ir.FunctionType(ir.VoidType(), [i8p, i32, i32, i32])
+        fn = cgutils.get_or_insert_function(builder.module, fnty, _PREFETCH)
+        # read (0), high locality (3), data cache (1)
+        builder.call(fn, [builder.bitcast(ptr, i8p), ir.Constant(i32, 0), ir.Constant(i32, 3), ir.Constant(i32, 1)])
+        return context.get_dummy_value()
+
+    return sig, codegen
 
 
 @njit(cache=True, inline="always")
@@ -87,8 +119,16 @@ def find_packed(table, nwords, row):
 def rebuild_table(states, nwords, n_states, table):
     """Fill an empty *table* with rows ``0 .. n_states-1``."""
     mask = np.uint64(len(table) - 1)
+    ahead = 16  # rows hashed and their entries prefetched before they are placed
+    pos = np.empty(ahead, dtype=np.uint64)
+    for r in range(min(ahead, n_states)):
+        pos[r] = _hash_row(states, r, nwords) & mask
+        _prefetch_row(table, pos[r])
     for r in range(n_states):
-        i = _hash_row(states, r, nwords) & mask
+        i = pos[r % ahead]
+        if r + ahead < n_states:
+            pos[r % ahead] = _hash_row(states, r + ahead, nwords) & mask
+            _prefetch_row(table, pos[r % ahead])
         while table[i, nwords] != 0:
             i = (i + np.uint64(1)) & mask
         for w in range(nwords):
@@ -171,12 +211,30 @@ def unlink_rows(states, nwords, table, lo, hi):
         _unlink(states, nwords, table, r)
 
 
+@njit(cache=True, inline="always")
+def _hash_row3(a, b, r, nwords):
+    """:func:`_hash_words` of ``a[b, r]`` (a 3-d buffer), without making a view."""
+    h = np.uint64(nwords)
+    for w in range(nwords):
+        h = _mix((h ^ a[b, r, w]) * _GOLD + np.uint64(w))
+    return h
+
+
+@njit(cache=True, inline="always")
+def _row_lin3(a, b, r, slot_word, slot_shift, slot_mask, own_r):
+    """:func:`_row_lin` of ``a[b, r]`` (a 3-d buffer)."""
+    lin = np.uint64(0)
+    for s in range(len(slot_word)):
+        lin += ((a[b, r, slot_word[s]] >> slot_shift[s]) & slot_mask[s]) * own_r[s]
+    return lin
+
+
 @njit(cache=True)
 def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bid, rank, elems,
            group_of, pre_ptr, pre_word, pre_m, pre_t,
            eff_ptr, eff_word, eff_add, eff_sub, eff_m, eff_slot,
            inh_ptr, inh_lo, inh_hi, inh_weight, rst_ptr, rst_lo, rst_hi,
-           slot_word, slot_shift, slot_mask, trig_ptr, trig_u, always_u, use_triggers,
+           slot_word, slot_shift, slot_mask, trig_ptr, trig_u, always_u, use_triggers, bit_slot,
            limit_nodes, limit_arcs, max_nodes_in_batch, info,
            nparts, me, own_r, own_d, out_rows, out_owner, out_n, out_cache):
     """Expand nodes from ``counts[0]`` (the next node, from 1) on.
@@ -191,10 +249,13 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
     Enabling: with *use_triggers*, only the unfolded transitions listed under
     a marked slot (``trig_u[trig_ptr[s]:trig_ptr[s+1]]``, each under one slot
     it demands) and those demanding nothing (*always_u*) are checked; else
-    all are.  The enabled ones of the best priority group (``group_of[u]``,
+    all are.  The marked slots are read from the row's set bits
+    (``bit_slot[64 * word + bit]`` is the slot of a bit), so the scan costs
+    the marked slots, not all of them.  The enabled ones of the best priority group (``group_of[u]``,
     ascending) occur, in order of *u*.  A node's successors are built and
-    hashed first and their table entries touched before any is looked up, so
-    the memory reads overlap.
+    hashed, and their table entries prefetched, before any is looked up; and
+    the next node's are made (into the other of two scratch buffers) before
+    this node's are looked up, so the memory reads overlap with work.
 
     Demands and effects come in place: ``pre_m``/``pre_t`` are a field's mask
     and its demand shifted to the field (so ``row & m < t`` is "too few
@@ -215,26 +276,31 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
 
     Returns a status code; ``info[0]`` carries the slot of an overflow.
     """
-    # Long by design: the compiled hot loop (numba): enabling, firing, hashing and the visited table in one function so that nothing escapes to the heap.
+    # Long by design: the compiled hot loop (numba): the look-ups, the node's transaction and the pipeline of two nodes in one function so that nothing escapes to the heap.
     k = counts[0]
     n_states = counts[1]
     n_arcs = counts[2]
     n_elems = counts[3]
     U = len(pre_ptr) - 1
-    S = len(slot_word)
+    W = max(U, 1)
     cap_rows = states.shape[0]
     cap_arcs = len(arc_dst)
     tmask = np.uint64(len(table) - 1)
-    cand = np.empty(max(U, 1), dtype=np.int64)
-    hs = np.empty(max(U, 1), dtype=np.uint64)
-    cbits = np.zeros((U + 63) // 64 if use_triggers else 1, dtype=np.uint64)
     parted = nparts > 1
-    own = np.ones(max(U, 1) if parted else 1, dtype=np.int64)  # 1: look up here; 0: to the outbox
+    cand = np.empty((2, W), dtype=np.int64)
+    hs = np.empty((2, W), dtype=np.uint64)
+    own = np.ones((2, W if parted else 1), dtype=np.int64)  # 1: look up here; 0: to the outbox
+    scratch = np.empty((2, W, nwords), dtype=np.uint64)
+    cbits = np.zeros((U + 63) // 64 if use_triggers else 1, dtype=np.uint64)
     unparts = np.uint64(max(nparts, 1))
     n_out = out_n[0]
-    plin = np.uint64(0)
     done = 0
     status = BATCH
+    b = 0          # the buffer of node k
+    ahead = 0      # 1 when node k's successors are made (in buffer b) and not yet looked up
+    ne = 0         # how many node k has
+    nq = 0
+    plin = np.uint64(0)
     while True:
         if k > n_states:
             status = DONE
@@ -249,132 +315,142 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
         if parted and n_out + U > out_rows.shape[0]:
             status = GROW
             break
-        cur = k - 1
-        # -- the enabled unfolded transitions, in order ------------------------
-        nc = 0
-        if use_triggers:
-            # the candidates as a bit set over u, read back in ascending order
-            for w in range(len(cbits)):
-                cbits[w] = 0
-            for s in range(S):
-                if (states[cur, slot_word[s]] >> slot_shift[s]) & slot_mask[s]:
-                    for i in range(trig_ptr[s], trig_ptr[s + 1]):
-                        t = trig_u[i]
-                        cbits[t >> 6] |= np.uint64(1) << np.uint64(t & 63)
-            for i in range(len(always_u)):
-                t = always_u[i]
-                cbits[t >> 6] |= np.uint64(1) << np.uint64(t & 63)
-            for w in range(len(cbits)):
-                bits = cbits[w]
-                while bits:
-                    cand[nc] = (w << 6) + np.int64(trailing_zeros(bits))
-                    nc += 1
-                    bits &= bits - np.uint64(1)
-        else:
-            for u in range(U):
-                cand[u] = u
-            nc = U
-        ne = 0
-        best = -1
-        for i in range(nc):
-            u = cand[i]
-            if best >= 0 and group_of[u] != best:
-                break  # a worse priority group: the best one has enabled transitions
-            ok = True
-            for j in range(pre_ptr[u], pre_ptr[u + 1]):
-                if states[cur, pre_word[j]] & pre_m[j] < pre_t[j]:  # field < demand, both in place
-                    ok = False
-                    break
-            if not ok:
-                continue
-            for j in range(inh_ptr[u], inh_ptr[u + 1]):
-                tot = np.uint64(0)
-                for s in range(inh_lo[j], inh_hi[j]):
-                    tot += (states[cur, slot_word[s]] >> slot_shift[s]) & slot_mask[s]
-                    if tot >= inh_weight[j]:  # before a sum could wrap: each field < 2**63
+        # -- make the successors of node q = k + ahead into buffer qb: those of node k
+        # first, then (ahead = 1) those of the next node, before node k's are looked up, so
+        # that the memory reads of one overlap the work of the other (node q's row exists
+        # and look-ups only append rows); an overflow of the next node is met again as its own
+        q = k + ahead
+        qb = (b + ahead) & 1
+        made = False
+        if q <= n_states and done + ahead < max_nodes_in_batch:
+            cur = q - 1
+            # the enabled unfolded transitions, in order
+            nc = 0
+            if use_triggers:
+                # the candidates as a bit set over u, read back in ascending order
+                for w in range(len(cbits)):
+                    cbits[w] = 0
+                # the marked slots from the set bits of the row: a field's bits are cleared once seen
+                for w in range(nwords):
+                    bits = states[cur, w]
+                    while bits:
+                        s = bit_slot[(w << 6) + np.int64(trailing_zeros(bits))]
+                        bits &= ~(slot_mask[s] << slot_shift[s])
+                        for i in range(trig_ptr[s], trig_ptr[s + 1]):
+                            t = trig_u[i]
+                            cbits[t >> 6] |= np.uint64(1) << np.uint64(t & 63)
+                for i in range(len(always_u)):
+                    t = always_u[i]
+                    cbits[t >> 6] |= np.uint64(1) << np.uint64(t & 63)
+                for w in range(len(cbits)):
+                    bits = cbits[w]
+                    while bits:
+                        cand[qb, nc] = (w << 6) + np.int64(trailing_zeros(bits))
+                        nc += 1
+                        bits &= bits - np.uint64(1)
+            else:
+                for u in range(U):
+                    cand[qb, u] = u
+                nc = U
+            nq = 0
+            best = -1
+            for i in range(nc):
+                u = cand[qb, i]
+                if best >= 0 and group_of[u] != best:
+                    break  # a worse priority group: the best one has enabled transitions
+                ok = True
+                for j in range(pre_ptr[u], pre_ptr[u + 1]):
+                    if states[cur, pre_word[j]] & pre_m[j] < pre_t[j]:  # field < demand, both in place
+                        ok = False
                         break
-                if tot >= inh_weight[j]:
-                    ok = False
-                    break
-            if not ok:
-                continue
-            best = group_of[u]
-            cand[ne] = u
-            ne += 1
-        # -- fire each into a scratch row and hash it ---------------------------------
-        stop = 0
-        if parted:
-            plin = _row_lin(states, cur, slot_word, slot_shift, slot_mask, own_r)
-        for i in range(ne):
-            u = cand[i]
-            r = n_states + i
-            for w in range(nwords):
-                states[r, w] = states[cur, w]
-            for j in range(rst_ptr[u], rst_ptr[u + 1]):
-                for s in range(rst_lo[j], rst_hi[j]):
-                    states[r, slot_word[s]] &= ~(slot_mask[s] << slot_shift[s])
-            for j in range(eff_ptr[u], eff_ptr[u + 1]):
-                w = eff_word[j]
-                add = eff_add[j]
-                if add:
-                    m = eff_m[j]
-                    if states[r, w] & m > m - add:  # the field would pass its mask
-                        info[0] = eff_slot[j]
-                        stop = OVERFLOW
-                        break
-                    states[r, w] += add
-                else:  # never below 0: the demand is there
-                    states[r, w] -= eff_sub[j]
-            if stop:
-                break
-            if parted:
-                d = own_d[u]
-                lin = plin + d if d else _row_lin(states, r, slot_word, slot_shift, slot_mask, own_r)
-                o = np.int64(_mix(lin) % unparts)
-                if o != me:
-                    own[i] = 0
-                    hs[i] = np.uint64(o)
+                if not ok:
                     continue
-                own[i] = 1
-            hs[i] = _hash_row(states, r, nwords) & tmask
-        if stop:
-            status = stop
-            break
-        # touch the table entries: independent reads the processor overlaps
-        touch = np.uint64(0)
-        for i in range(ne):
-            if parted and own[i] == 0:
-                continue
-            touch += table[hs[i], nwords]
-        info[1] = np.int64(touch & np.uint64(1))
-        # -- find or add, in order ---------------------------------------------------
+                for j in range(inh_ptr[u], inh_ptr[u + 1]):
+                    tot = np.uint64(0)
+                    for s in range(inh_lo[j], inh_hi[j]):
+                        tot += (states[cur, slot_word[s]] >> slot_shift[s]) & slot_mask[s]
+                        if tot >= inh_weight[j]:  # before a sum could wrap: each field < 2**63
+                            break
+                    if tot >= inh_weight[j]:
+                        ok = False
+                        break
+                if not ok:
+                    continue
+                best = group_of[u]
+                cand[qb, nq] = u
+                nq += 1
+            # fire each into a scratch row, hash it and prefetch its table entry
+            made = True
+            if parted:
+                plin = _row_lin(states, cur, slot_word, slot_shift, slot_mask, own_r)
+            for i in range(nq):
+                u = cand[qb, i]
+                for w in range(nwords):
+                    scratch[qb, i, w] = states[cur, w]
+                for j in range(rst_ptr[u], rst_ptr[u + 1]):
+                    for s in range(rst_lo[j], rst_hi[j]):
+                        scratch[qb, i, slot_word[s]] &= ~(slot_mask[s] << slot_shift[s])
+                for j in range(eff_ptr[u], eff_ptr[u + 1]):
+                    # an increase or a decrease (the other is 0): no branch on which
+                    w = eff_word[j]
+                    add = eff_add[j]
+                    m = eff_m[j]
+                    x = scratch[qb, i, w]
+                    if x & m > m - add:  # the field would pass its mask (never when add is 0)
+                        info[0] = eff_slot[j]
+                        made = False
+                        break
+                    scratch[qb, i, w] = x + add - eff_sub[j]  # never below 0: the demand is there
+                if not made:
+                    break
+                if parted:
+                    d = own_d[u]
+                    lin = plin + d if d else _row_lin3(scratch, qb, i, slot_word, slot_shift, slot_mask, own_r)
+                    o = np.int64(_mix(lin) % unparts)
+                    if o != me:
+                        own[qb, i] = 0
+                        hs[qb, i] = np.uint64(o)
+                        continue
+                    own[qb, i] = 1
+                hs[qb, i] = _hash_row3(scratch, qb, i, nwords) & tmask
+                _prefetch_row(table, hs[qb, i])
+            if not made and ahead == 0:
+                status = OVERFLOW
+                break
+        if ahead == 0:
+            # node k's successors are made: loop again to make the next node's, then look up
+            ne = nq
+            ahead = 1
+            continue
+        ne_next = nq
+        # -- find or add node k's successors, in order --------------------------------
+        stop = 0
         s0 = n_states
         a0 = n_arcs
         e0 = n_elems
         o0 = n_out
         for i in range(ne):
-            u = cand[i]
-            src = s0 + i
-            h = hs[i]
+            u = cand[b, i]
+            h = hs[b, i]
             dst = 0
-            if parted and own[i] == 0:
+            if parted and own[b, i] == 0:
                 dst = -1
                 send = True
                 if len(out_cache):
-                    c = _hash_row(states, src, nwords) & np.uint64(len(out_cache) - 1)
+                    c = _hash_row3(scratch, b, i, nwords) & np.uint64(len(out_cache) - 1)
                     if out_cache[c, nwords] != 0:
                         send = False
                         for w in range(nwords):
-                            if out_cache[c, w] != states[src, w]:
+                            if out_cache[c, w] != scratch[b, i, w]:
                                 send = True
                                 break
                     if send:
                         for w in range(nwords):
-                            out_cache[c, w] = states[src, w]
+                            out_cache[c, w] = scratch[b, i, w]
                         out_cache[c, nwords] = 1
                 if send:
                     for w in range(nwords):
-                        out_rows[n_out, w] = states[src, w]
+                        out_rows[n_out, w] = scratch[b, i, w]
                     out_owner[n_out] = np.int64(h)
                     n_out += 1
                     dst = -n_out
@@ -384,7 +460,7 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
                     break
                 same = True
                 for w in range(nwords):
-                    if table[h, w] != states[src, w]:
+                    if table[h, w] != scratch[b, i, w]:
                         same = False
                         break
                 if same:
@@ -396,23 +472,22 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
                     stop = LIMIT_NODES
                     break
                 r = n_states
-                if r != src:
-                    for w in range(nwords):
-                        states[r, w] = states[src, w]
                 for w in range(nwords):
-                    table[h, w] = states[r, w]
+                    x = scratch[b, i, w]
+                    states[r, w] = x
+                    table[h, w] = x
                 table[h, nwords] = r + 1
                 n_states += 1
                 dst = r + 1
                 parent_arc[dst] = n_arcs + 1
-            b = rank[u]
-            if b < 0:
-                b = n_elems
-                rank[u] = b
-                elems[b] = u
+            e = rank[u]
+            if e < 0:
+                e = n_elems
+                rank[u] = e
+                elems[e] = u
                 n_elems += 1
             arc_dst[n_arcs] = dst
-            arc_bid[n_arcs] = b
+            arc_bid[n_arcs] = e
             n_arcs += 1
         if stop == 0 and limit_arcs >= 0 and n_arcs > limit_arcs:
             stop = LIMIT_ARCS
@@ -432,6 +507,9 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
         out_start[k + 1] = n_arcs
         k += 1
         done += 1
+        b ^= 1
+        ne = ne_next
+        ahead = 1 if made else 0
     counts[0] = k
     counts[1] = n_states
     counts[2] = n_arcs

@@ -52,6 +52,25 @@ class Layout:
         """Fields just wide enough for *counts* (at least one bit each)."""
         return cls([max(1, int(c).bit_length()) for c in counts])
 
+    def filled(self) -> "Layout":
+        """This layout with its words' spare bits given to the narrow fields: every
+        field raised to 4, 8, 16 or 32 bits while the words stay as many.  A
+        wider field costs no memory then and saves a later re-layout of every
+        stored state when a count outgrows its field.
+
+        >>> Layout([1, 3, 1]).filled().widths.tolist()
+        [16, 16, 16]
+        >>> Layout([1] * 100).filled().widths.tolist() == [1] * 100
+        True
+        """
+        best = self
+        for level in (4, 8, 16, 32):
+            trial = Layout(np.maximum(self.widths, level))
+            if trial.nwords > self.nwords:
+                break
+            best = trial
+        return best
+
     def widen(self, slot: int, value: int) -> "Layout":
         """This layout with slot *slot* wide enough for *value* (its width at
         least 4 and at least doubled); ``OverflowError`` past :data:`MAX_WIDTH` bits."""
