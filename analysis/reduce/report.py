@@ -247,7 +247,11 @@ class ReducedReport:
         return d
 
     def json(self, indent: int | None = 2) -> str:
-        return json.dumps(self.to_dict(), indent=indent, ensure_ascii=False) + "\n"
+        from ..report.render_json import dumps_indented
+
+        if indent is None:
+            return json.dumps(self.to_dict(), ensure_ascii=False) + "\n"
+        return dumps_indented(self.to_dict(), indent) + "\n"
 
     def html(self, ss: Any = None, **kwargs: Any) -> str:
         """The report as one self-contained page (:func:`analysis.report.html.render_html`, given

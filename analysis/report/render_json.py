@@ -55,6 +55,8 @@ keyed by their CPN Tools names (``"Module'Name 1"``), in name order::
 from __future__ import annotations
 
 import json
+import re
+import uuid
 from typing import TYPE_CHECKING, Any
 
 from .properties import property_decisions, property_evidence, property_name
@@ -137,5 +139,46 @@ def _property(r: Any) -> dict[str, Any]:
 
 
 def render_json(report: StandardReport, indent: int | None = 2) -> str:
-    """The report as a JSON document."""
-    return json.dumps(report_dict(report), indent=indent, ensure_ascii=False) + "\n"
+    """The report as a JSON document.
+
+    Long lists of node numbers (a state space where every node is a home
+    marking lists millions) are written on one line each: the same document,
+    made by :mod:`json`'s C encoder instead of its indenting one, which is
+    pure Python and takes seconds per million numbers.
+    """
+    d = report_dict(report)
+    if indent is None:
+        return json.dumps(d, ensure_ascii=False) + "\n"
+    return dumps_indented(d, indent) + "\n"
+
+
+_ONE_LINE = 64  # lists of more integers than this are written on one line
+
+
+def dumps_indented(value: Any, indent: int = 2) -> str:
+    """``json.dumps(value, indent=indent)``, with each list of more than 64
+    integers on one line.
+
+    >>> print(dumps_indented({"a": list(range(70)), "b": [1, 2]}, 1)[:40])
+    {
+     "a": [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 1
+    >>> json.loads(dumps_indented({"a": list(range(70))})) == {"a": list(range(70))}
+    True
+    """
+    token = f"@cpn-list-{uuid.uuid4().hex}-"
+    lists: list[str] = []
+
+    def pack(x: Any) -> Any:
+        if isinstance(x, dict):
+            return {k: pack(v) for k, v in x.items()}
+        if isinstance(x, (list, tuple)):
+            if len(x) > _ONE_LINE and set(map(type, x)) == {int}:
+                lists.append(json.dumps(list(x)))
+                return f"{token}{len(lists) - 1}"
+            return [pack(v) for v in x]
+        return x
+
+    text = json.dumps(pack(value), indent=indent, ensure_ascii=False)
+    if not lists:
+        return text
+    return re.sub(f'"{re.escape(token)}(\\d+)"', lambda m: lists[int(m.group(1))], text)

@@ -330,6 +330,9 @@ def home_properties(ss: StateSpace) -> HomeProperties:
     return HomeProperties(members, bool(members) and len(members) == ss.num_nodes)
 
 
+_SEEN_CELLS = 1 << 24  # terminal components x transitions counted in a boolean table, beyond: by sorting
+
+
 def liveness(ss: StateSpace) -> LivenessProperties:
     """The *Liveness Properties* section of *ss*: dead markings, dead and live transition instances.
 
@@ -341,18 +344,28 @@ def liveness(ss: StateSpace) -> LivenessProperties:
     net = ss.net
     g = scc_graph(ss)
     tr = ss.arc_transitions()
-    occurring = set(np.unique(tr).tolist())
-    dead_t = tuple(sorted(t.name for t in net.transitions if t.index not in occurring))
+    T = len(net.transitions)
+    occurs = np.bincount(tr, minlength=T + 1) > 0 if len(tr) else np.zeros(T + 1, dtype=bool)
+    dead_t = tuple(sorted(t.name for t in net.transitions if not occurs[t.index]))
     comp = np.asarray(g._comp, dtype=np.int64)
     term = np.zeros(g.num_nodes + 1, dtype=bool)
     term[list(g.terminal)] = True
-    src = ss.arc_sources()
-    mask = g.inner_arcs() & term[comp[src]]
+    cs = comp[ss.arc_sources()]
+    mask = g.inner_arcs() & term[cs]
     live_t: tuple[str, ...] = ()
-    if len(g.terminal) and mask.any():
-        pairs = np.unique(comp[src][mask] * (len(net.transitions) + 1) + tr[mask])
-        per_t = np.bincount(pairs % (len(net.transitions) + 1), minlength=len(net.transitions) + 1)
-        live_t = tuple(sorted(t.name for t in net.transitions if per_t[t.index] == len(g.terminal)))
+    K = len(g.terminal)
+    if K and mask.any():
+        # per transition instance, in how many terminal components it occurs
+        if K * (T + 1) <= _SEEN_CELLS:
+            which = np.zeros(g.num_nodes + 1, dtype=np.int64)
+            which[list(g.terminal)] = np.arange(K)
+            seen = np.zeros((K, T + 1), dtype=bool)
+            seen[which[cs[mask]], tr[mask]] = True
+            per_t = seen.sum(axis=0)
+        else:
+            pairs = np.unique(cs[mask] * (T + 1) + tr[mask])
+            per_t = np.bincount(pairs % (T + 1), minlength=T + 1)
+        live_t = tuple(sorted(t.name for t in net.transitions if per_t[t.index] == K))
     dead = tuple(ss.dead_markings())
     return LivenessProperties(dead, dead_t, live_t, len(net.transitions),
                               {n: marking_text(ss, n) for n in dead[:DEAD_MARKINGS_SHOWN]})

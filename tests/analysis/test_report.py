@@ -85,6 +85,18 @@ def test_liveness_and_home_with_two_terminal_sccs():
     assert home_properties(ss).home_markings == ()
 
 
+def test_liveness_counts_terminal_components_the_same_both_ways(monkeypatch):
+    # the boolean table of (terminal component, transition) and the sorting fallback agree
+    from analysis.report import sections
+
+    net = graph_net({"A": {0: 1}, "B": {0: 3}, "Y": {1: 2, 3: 4}, "Z": {2: 1}, "W": {4: 3}, "D": {5: 5}}, 6)
+    ss = state_space(net)
+    table = liveness(ss)
+    monkeypatch.setattr(sections, "_SEEN_CELLS", 0)
+    ss = state_space(net)
+    assert liveness(ss) == table and len(table.live_transitions) == 1
+
+
 def test_a_dead_terminal_node_makes_nothing_live():
     ss = state_space(graph_net({"A": {0: 1}, "B": {1: 0}, "C": {0: 2}}, 3))
     assert liveness(ss).live_transitions == ()
