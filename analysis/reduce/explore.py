@@ -168,12 +168,13 @@ def reduced_state_space(net: Any, reduce: Any, *, max_nodes: int | None = None, 
     """Explore *net* with the reductions of *reduce* (see :func:`analysis.state_space`)."""
     chosen = specs(reduce)
     names = tuple(s.name for s in chosen)
-    if backend == "compiled":
+    symmetry_only = len(chosen) == 1 and isinstance(chosen[0], Symmetry)
+    if backend == "compiled" and not symmetry_only:
         raise ReductionError(
-            f"backend='compiled' does not run reductions (reduce={reduce!r}): its kernel fires every enabled "
-            f"binding element of every state of a batch in machine code and interns the successors itself, "
-            f"so there is no point at which a stubborn subset, a canonical orbit representative or a sweep "
-            f"could be chosen per state; use backend='python' or 'auto' (docs/reductions.md, 'Backends')")
+            f"backend='compiled' does not run reduce={reduce!r}: its kernel fires every enabled binding element "
+            f"of every state of a batch in machine code and interns the successors itself, so there is no point "
+            f"at which a stubborn subset or a sweep could be chosen per state; it runs reduce='symmetry' alone; "
+            f"use backend='python' or 'auto' (docs/reductions.md, 'Backends')")
     note = f"reduce={'+'.join(names)!r} runs on the Python backend (the compiled backend explores full graphs)"
     system: Any = net
     info: dict[str, Any] = {}
@@ -202,6 +203,21 @@ def reduced_state_space(net: Any, reduce: Any, *, max_nodes: int | None = None, 
                                      "their orbits' representatives; combine symmetry with plain 'stubborn' (dead "
                                      "markings), or check the formulas with reduce='symmetry' alone")
             sym = system = SymmetrySystem(system, s.colour_sets)
+            if symmetry_only and backend != "python":
+                why, maps, u = _compiled_symmetry(net, sym, stop=stop, branching=branching, condense=condense)
+                if why is None:
+                    from .symmetry_compiled import compiled_quotient
+
+                    ss, figures = compiled_quotient(net, sym, maps, u, _quotient_class(), max_nodes=max_nodes,
+                                                    max_arcs=max_arcs, max_seconds=max_seconds, progress=progress)
+                    ss.backend_note = None
+                    ss.reduction = _reduction(net, names, None, sym, None, False, figures)
+                    return ss
+                if backend == "compiled":
+                    raise ReductionError(f"backend='compiled' cannot run reduce='symmetry' on net {net.name}: {why}")
+                note = f"reduce='symmetry' runs on the Python backend: {why}"
+            elif symmetry_only:
+                note = "reduce='symmetry' runs on the Python backend, as asked (backend='python')"
     sweep = next((s for s in chosen if isinstance(s, Sweep)), None)
     if sweep is not None:
         from .sweep import sweep_line
@@ -239,6 +255,29 @@ def reduced_state_space(net: Any, reduce: Any, *, max_nodes: int | None = None, 
         info.update(figures)
     ss.reduction = _reduction(net, names, stub, sym, visible, proviso, info)
     return ss
+
+
+def _compiled_symmetry(net: Any, sym: Any, **options: Any) -> tuple[str | None, Any, Any]:
+    """``(why not, slot maps, unfolding)``: why the compiled kernel cannot explore the
+    quotient of *net* by *sym*'s group (``None`` when it can)."""
+    from ..explore.compiled import why_not
+
+    why = why_not(net, **options)
+    if why is not None:
+        return why, None, None
+    from cpn.unfold import NotUnfoldable, unfold
+
+    from .symmetry_compiled import MAX_ORDER, slot_maps
+
+    try:
+        u = unfold(net)
+    except NotUnfoldable as e:  # pragma: no cover - SymmetrySystem unfolded it already
+        return str(e), None, None
+    maps = slot_maps(sym, u)
+    if maps is None:
+        return (f"its symmetry group has {sym.order} elements, more than the {MAX_ORDER} the compiled kernel "
+                f"permutes each successor by (the Python backend's canonical form refines instead)"), None, None
+    return None, maps, u
 
 
 _QUOTIENT: Any = None

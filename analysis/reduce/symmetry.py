@@ -459,12 +459,14 @@ class SymmetrySystem:
     # -- counterexamples ----------------------------------------------------------------
     def lift(self, start: State, targets: list[State], hints: list[Any] = ()) -> tuple[list, list[State]]:
         """A real occurrence sequence from *start* through states in the orbits of
-        *targets* (canonical states), one step each; returns the binding elements
-        and the states reached."""
+        *targets* (representatives of their orbits: this system's canonical ones,
+        or the compiled backend's least packed rows), one step each; returns the
+        binding elements and the states reached."""
         net = self.net
         s = start
         path, states = [], []
         for i, t in enumerate(targets):
+            t = self.canonical_state(t)  # orbits compared by this system's canonical form
             hint = hints[i] if i < len(hints) else None
             choice = None
             for be, s2 in net.successors(s):

@@ -28,9 +28,9 @@ HERE = Path(__file__).resolve().parent
 MCC = HERE.parent / "data" / "mcc"
 
 
-def assert_same_as_full(net, reduce="symmetry"):
+def assert_same_as_full(net, reduce="symmetry", backend="auto"):
     full = state_space(net, backend="python")
-    q = state_space(net, reduce=reduce)
+    q = state_space(net, reduce=reduce, backend=backend)
     info = q.reduction.info
     assert q.status == "Full"
     assert info["full nodes"] == full.num_nodes
@@ -48,17 +48,29 @@ def assert_same_as_full(net, reduce="symmetry"):
 
 
 # ---------------------------------------------------------------------- quotients
+# the quotient on the compiled kernel (the default where it applies) and on the Python backend
+BACKENDS = ["compiled", "python"]
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("n", [3, 6])
-def test_rotations_of_the_coloured_philosophers(n):
-    full, q = assert_same_as_full(philosophers.coloured(n))
+def test_rotations_of_the_coloured_philosophers(n, backend):
+    full, q = assert_same_as_full(philosophers.coloured(n), backend=backend)
+    assert q.backend == backend
     assert q.reduction.info["symmetry group"] == f"PH: {n} rotations"
     assert q.num_nodes * (n - 1) < full.num_nodes
 
 
 @pytest.mark.parametrize("instance", ["Philosophers-COL-000005", "SharedMemory-COL-000005", "DatabaseWithMutex-COL-02"])
 def test_mcc_symmetric_sorts(instance):
-    full, q = assert_same_as_full(pnml.load(MCC / instance / "model.pnml"))
+    net = pnml.load(MCC / instance / "model.pnml")
+    full, q = assert_same_as_full(net, backend="compiled")
     assert q.num_nodes < full.num_nodes
+    _, p = assert_same_as_full(net, backend="python")
+    # the same quotient up to the choice of representatives
+    assert (p.num_nodes, p.num_arcs, len(p.dead_markings())) == (q.num_nodes, q.num_arcs, len(q.dead_markings()))
+    assert {p.symmetry.canonical_state(p.state(n)) for n in p.nodes()} == \
+        {q.symmetry.canonical_state(q.state(n)) for n in q.nodes()}
 
 
 def test_shared_memory_has_the_full_symmetric_group():
@@ -152,10 +164,11 @@ def test_random_symmetric_nets(spec):
     full = state_space(net, max_nodes=3000, backend="python")
     if full.status != "Full":
         return
-    try:
-        assert_same_as_full(net)
-    except ReductionError as e:
-        assert "no symmetry" in str(e)
+    for backend in BACKENDS:
+        try:
+            assert_same_as_full(net, backend=backend)
+        except ReductionError as e:
+            assert "no symmetry" in str(e)
 
 
 # ---------------------------------------------------------------------- what it keeps, and paths
@@ -164,10 +177,11 @@ PHIL_FORMULAS = ["EF dead", "AG not dead", 'AG EF marked("Eat")', 'EF tokens("Ea
                  'AF dead', 'AG (enabled("TakeLeft") or dead)']
 
 
+@pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("formula", PHIL_FORMULAS)
-def test_ctl_verdicts_and_real_paths_on_the_quotient(formula):
+def test_ctl_verdicts_and_real_paths_on_the_quotient(formula, backend):
     net = philosophers.coloured(5)
-    full, q = state_space(net), state_space(net, reduce="symmetry")
+    full, q = state_space(net), state_space(net, reduce="symmetry", backend=backend)
     a, b = ctl.check(q, formula), ctl.check(full, formula)
     assert a.holds == b.holds
     if a.path:  # a real occurrence sequence: net.fire accepts every step
@@ -177,15 +191,17 @@ def test_ctl_verdicts_and_real_paths_on_the_quotient(formula):
             assert states[a.loop] == states[-1]
 
 
-def test_shortest_path_to_a_representative_is_a_real_occurrence_sequence():
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_shortest_path_to_a_representative_is_a_real_occurrence_sequence(backend):
     net = philosophers.coloured(5)
-    q = state_space(net, reduce="symmetry")
+    q = state_space(net, reduce="symmetry", backend=backend)
     n = q.dead_markings()[0]
     s = net.initial_state
     for be in shortest_path(q, n):
         s = net.fire(s, be)
     assert not net.successors(s)
-    assert q.symmetry.canonical_state(s) == q.state(n)
+    # in the orbit of the representative (the compiled kernel's is its least packed row)
+    assert q.symmetry.canonical_state(s) == q.symmetry.canonical_state(q.state(n))
 
 
 def test_what_symmetry_does_not_keep_is_refused():
@@ -220,8 +236,10 @@ def test_combinations():
     with pytest.raises(ReductionError, match="sweep-line cannot be combined with symmetry"):
         state_space(net, reduce=("symmetry", Sweep(measure=lambda s: 0)))
     with pytest.raises(ReductionError, match="compiled"):
-        state_space(net, reduce="symmetry", backend="compiled")
-    assert "Python backend" in state_space(philosophers.coloured(3), reduce="symmetry").backend_note
+        state_space(net, reduce="sweep", backend="compiled")
+    assert state_space(philosophers.coloured(3), reduce="symmetry").backend == "compiled"
+    py = state_space(philosophers.coloured(3), reduce="symmetry", backend="python")
+    assert py.backend == "python" and "as asked" in py.backend_note
 
 
 def test_timed_and_unfoldable_nets_are_refused():
@@ -241,3 +259,30 @@ def test_cli_report_reduce_symmetry(tmp_path):
     d = json.loads(out.read_text())
     assert d["reduction"]["methods"] == ["symmetry"]
     assert d["reduction"]["info"]["full nodes"] == state_space(philosophers.coloured(5)).num_nodes
+
+
+def test_groups_too_large_to_enumerate_stay_on_the_python_backend():
+    from analysis.reduce.symmetry_compiled import MAX_ORDER
+
+    c = colours.index("C", 1, 8, symmetric=True)
+    x = cpn.var("x", c)
+    top = cpn.Module("Swap")
+    a = top.place("A", c, init=c.all())
+    b = top.place("B", c)
+    t = top.transition("T")
+    top.arc(a, t, x)
+    top.arc(t, b, x)
+    net = cpn.Net(top)
+    q = state_space(net, reduce="symmetry")
+    assert q.reduction.info["group order"] == 40320 > MAX_ORDER
+    assert q.backend == "python" and "40320 elements" in q.backend_note
+    assert (q.num_nodes, q.reduction.info["full nodes"]) == (9, 2 ** 8)
+    with pytest.raises(ReductionError, match="more than the 5040"):
+        state_space(net, reduce="symmetry", backend="compiled")
+
+
+def test_a_partial_compiled_quotient_says_so():
+    q = state_space(philosophers.coloured(6), reduce="symmetry", max_nodes=20)
+    assert q.backend == "compiled" and q.status == "Partial" and q.num_nodes == 20
+    assert "Partial quotient" in q.reduction.info["note"]
+    assert q.reduction.info["full nodes"] > 20  # the orbits of the representatives found

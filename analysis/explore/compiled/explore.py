@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import time as _time
 from collections.abc import Iterator, Sequence
-from typing import Any
 
 import numpy as np
 
@@ -76,6 +75,9 @@ class CompiledExplorer:
         self.out_n = np.zeros(1, dtype=np.int64)
         self.cache_size = 0
         self.out_cache = np.zeros((0, self.layout.nwords + 1), dtype=np.uint64)
+        # symmetry (see :meth:`symmetric`): none by default
+        self.sym_map = np.zeros((0, max(1, unfolding.num_slots)), dtype=np.int64)
+        self.sym_orbit: np.ndarray | None = None
         self._net_arrays()
 
     # -- the unfolding in the layout's terms ------------------------------------
@@ -117,7 +119,50 @@ class CompiledExplorer:
             lay.word, lay.shift, lay.mask, *self._triggers, self._bit_slot,
             limit_nodes, limit_arcs, batch, self.info,
             self.nparts, self.me, self.own_r, self.own_d, self.out_rows, self.out_owner, self.out_n,
-            self.out_cache)
+            self.out_cache, self.sym_map)
+
+    def symmetric(self, maps: np.ndarray) -> None:
+        """Explore the quotient by a group of slot permutations: row *g* of *maps*
+        is the image of each slot under the group's *g*-th element, for every element
+        of the group (a row equal to the identity is dropped).  Every successor is replaced by its least image,
+        so nodes are orbits' representatives; :meth:`orbit_sizes` gives each orbit's
+        size.  The initial marking must be invariant, and nothing may be explored yet."""
+        if int(self.counts[1]):
+            raise RuntimeError("symmetric() must be called before the exploration starts")
+        maps = np.asarray(maps, dtype=np.int64).reshape(-1, self.u.num_slots)
+        ident = np.arange(self.u.num_slots)
+        self.sym_order = len(maps) + (0 if any((m == ident).all() for m in maps) else 1)
+        self.sym_map = np.ascontiguousarray(maps[~(maps == ident).all(axis=1)])
+        # the orbit of each slot, labelled by its least member: the maps are the whole group,
+        # so the orbit of s is {g(s)} over them
+        self.sym_orbit = np.minimum(ident, self.sym_map.min(axis=0)) if len(self.sym_map) else ident
+        self._relayout_to(self._orbit_uniform(self.layout))
+
+    def _orbit_uniform(self, lay: Layout) -> Layout:
+        """*lay* with the fields of each orbit of slots as wide as its widest."""
+        if self.sym_orbit is None:
+            return lay
+        widest = np.zeros(len(lay.widths), dtype=np.int64)
+        np.maximum.at(widest, self.sym_orbit, lay.widths)
+        return Layout(widest[self.sym_orbit])
+
+    def _relayout_to(self, new: Layout) -> None:
+        if new.nwords == self.layout.nwords and (new.widths == self.layout.widths).all():
+            return
+        self.relayout(new)
+        self.widenings -= 1  # the symmetry's layout, not a widening
+
+    def orbit_sizes(self) -> np.ndarray:
+        """Per node (from 1, index 0 unused) the size of its orbit under the group of
+        :meth:`symmetric` (all 1 without one)."""
+        n = int(self.counts[1])
+        out = np.ones(n + 1, dtype=np.int64)
+        if len(self.sym_map):
+            stab = np.zeros(n, dtype=np.int64)
+            lay = self.layout
+            K.stabilisers(self.states, n, lay.nwords, self.sym_map, lay.word, lay.shift, lay.mask, stab)
+            out[1:] = self.sym_order // stab
+        return out
 
     def partition(self, nparts: int, me: int, cache: int = 0) -> None:
         """Explore as partition *me* of *nparts*: successors owned by another
@@ -193,7 +238,8 @@ class CompiledExplorer:
             raise CountOverflow(
                 f"place {self._slot_name(slot)} would hold {need} tokens, more than the compiled backend "
                 f"counts (2**63 - 1); backend='python' counts without bound") from None
-        self.relayout(new.filled() if new.nwords > old.nwords else new)
+        new = new.filled() if new.nwords > old.nwords else new
+        self.relayout(self._orbit_uniform(new))
 
     def relayout(self, new: Layout) -> None:
         """Re-lay every stored row (and the outbox's) into the wider layout *new*."""

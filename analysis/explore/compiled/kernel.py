@@ -229,6 +229,56 @@ def _row_lin3(a, b, r, slot_word, slot_shift, slot_mask, own_r):
     return lin
 
 
+@njit(cache=True, inline="always")
+def _image(a, b, r, g, nwords, sym_map, slot_word, slot_shift, slot_mask, img):
+    """``img`` = row ``a[b, r]`` with each slot's count moved to its image under permutation *g*."""
+    for w in range(nwords):
+        img[w] = 0
+    for s in range(len(slot_word)):
+        v = (a[b, r, slot_word[s]] >> slot_shift[s]) & slot_mask[s]
+        t = sym_map[g, s]
+        img[slot_word[t]] |= v << slot_shift[t]
+
+
+@njit(cache=True, inline="always")
+def _least_image(a, b, r, nwords, sym_map, slot_word, slot_shift, slot_mask, img):
+    """Replace row ``a[b, r]`` by the least (word by word) of its images under
+    the permutations of *sym_map* and itself."""
+    for w in range(nwords):
+        img[1, w] = a[b, r, w]
+    for g in range(len(sym_map)):
+        _image(a, b, r, g, nwords, sym_map, slot_word, slot_shift, slot_mask, img[0])
+        for w in range(nwords):
+            if img[0, w] != img[1, w]:
+                if img[0, w] < img[1, w]:
+                    for x in range(nwords):
+                        img[1, x] = img[0, x]
+                break
+    for w in range(nwords):
+        a[b, r, w] = img[1, w]
+
+
+@njit(cache=True)
+def stabilisers(states, n, nwords, sym_map, slot_word, slot_shift, slot_mask, out):
+    """Per row ``0 .. n-1`` of *states*, how many permutations of *sym_map* (and
+    the identity) map it to itself, into *out*: the orbit of row *r* has
+    ``group order / out[r]`` members."""
+    a = states.reshape((1, states.shape[0], nwords))
+    img = np.zeros(nwords, dtype=np.uint64)
+    for r in range(n):
+        c = 1
+        for g in range(len(sym_map)):
+            _image(a, 0, r, g, nwords, sym_map, slot_word, slot_shift, slot_mask, img)
+            same = True
+            for w in range(nwords):
+                if img[w] != a[0, r, w]:
+                    same = False
+                    break
+            if same:
+                c += 1
+        out[r] = c
+
+
 @njit(cache=True)
 def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bid, rank, elems,
            group_of, pre_ptr, pre_word, pre_m, pre_t,
@@ -236,7 +286,7 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
            inh_ptr, inh_lo, inh_hi, inh_weight, rst_ptr, rst_lo, rst_hi,
            slot_word, slot_shift, slot_mask, trig_ptr, trig_u, always_u, use_triggers, bit_slot,
            limit_nodes, limit_arcs, max_nodes_in_batch, info,
-           nparts, me, own_r, own_d, out_rows, out_owner, out_n, out_cache):
+           nparts, me, own_r, own_d, out_rows, out_owner, out_n, out_cache, sym_map):
     """Expand nodes from ``counts[0]`` (the next node, from 1) on.
 
     ``counts`` = [next node, states, arcs, elements]; ``out_start[k]`` is the
@@ -274,6 +324,12 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
     then 1 when used), a row found there is not sent again (its arc's target
     is then -1: only for runs that keep no arcs).
 
+    Symmetry (*sym_map* not empty: row *g* maps each slot to its image under
+    the *g*-th permutation of a group, the identity left out): each successor
+    is replaced by its least image under the group (:func:`_least_image`)
+    before it is hashed, so the nodes are the orbits' representatives.  The
+    fields of the slots of one orbit must be equally wide.
+
     Returns a status code; ``info[0]`` carries the slot of an overflow.
     """
     # Long by design: the compiled hot loop (numba): the look-ups, the node's transaction and the pipeline of two nodes in one function so that nothing escapes to the heap.
@@ -292,6 +348,7 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
     own = np.ones((2, W if parted else 1), dtype=np.int64)  # 1: look up here; 0: to the outbox
     scratch = np.empty((2, W, nwords), dtype=np.uint64)
     cbits = np.zeros((U + 63) // 64 if use_triggers else 1, dtype=np.uint64)
+    sym_img = np.zeros((2, nwords), dtype=np.uint64)
     unparts = np.uint64(max(nparts, 1))
     n_out = out_n[0]
     done = 0
@@ -403,6 +460,8 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
                     scratch[qb, i, w] = x + add - eff_sub[j]  # never below 0: the demand is there
                 if not made:
                     break
+                if len(sym_map):
+                    _least_image(scratch, qb, i, nwords, sym_map, slot_word, slot_shift, slot_mask, sym_img)
                 if parted:
                     d = own_d[u]
                     lin = plin + d if d else _row_lin3(scratch, qb, i, slot_word, slot_shift, slot_mask, own_r)
