@@ -161,6 +161,13 @@ def _deadlock_only(net: Any, properties: Sequence[Any]) -> bool:
     return True
 
 
+_NOT_ON_KERNEL = (
+    "backend='compiled' does not run reduce={reduce!r}: its kernel fires every enabled binding element of every "
+    "state of a batch in machine code and interns the successors itself, so there is no point at which a stubborn "
+    "subset or a sweep could be chosen per state; it runs reduce='symmetry' alone; use backend='python' or 'auto' "
+    "(docs/reductions.md, 'Backends')")
+
+
 def reduced_state_space(net: Any, reduce: Any, *, max_nodes: int | None = None, max_arcs: int | None = None,
                         max_seconds: float | None = None, stop: Callable | None = None,
                         branching: Any = None, condense: bool = False, progress: bool | None = None,
@@ -170,11 +177,7 @@ def reduced_state_space(net: Any, reduce: Any, *, max_nodes: int | None = None, 
     names = tuple(s.name for s in chosen)
     symmetry_only = len(chosen) == 1 and isinstance(chosen[0], Symmetry)
     if backend == "compiled" and not symmetry_only:
-        raise ReductionError(
-            f"backend='compiled' does not run reduce={reduce!r}: its kernel fires every enabled binding element "
-            f"of every state of a batch in machine code and interns the successors itself, so there is no point "
-            f"at which a stubborn subset or a sweep could be chosen per state; it runs reduce='symmetry' alone; "
-            f"use backend='python' or 'auto' (docs/reductions.md, 'Backends')")
+        raise ReductionError(_NOT_ON_KERNEL.format(reduce=reduce))
     note = f"reduce={'+'.join(names)!r} runs on the Python backend (the compiled backend explores full graphs)"
     system: Any = net
     info: dict[str, Any] = {}
@@ -203,21 +206,12 @@ def reduced_state_space(net: Any, reduce: Any, *, max_nodes: int | None = None, 
                                      "their orbits' representatives; combine symmetry with plain 'stubborn' (dead "
                                      "markings), or check the formulas with reduce='symmetry' alone")
             sym = system = SymmetrySystem(system, s.colour_sets)
-            if symmetry_only and backend != "python":
-                why, maps, u = _compiled_symmetry(net, sym, stop=stop, branching=branching, condense=condense)
-                if why is None:
-                    from .symmetry_compiled import compiled_quotient
-
-                    ss, figures = compiled_quotient(net, sym, maps, u, _quotient_class(), max_nodes=max_nodes,
-                                                    max_arcs=max_arcs, max_seconds=max_seconds, progress=progress)
-                    ss.backend_note = None
-                    ss.reduction = _reduction(net, names, None, sym, None, False, figures)
-                    return ss
-                if backend == "compiled":
-                    raise ReductionError(f"backend='compiled' cannot run reduce='symmetry' on net {net.name}: {why}")
-                note = f"reduce='symmetry' runs on the Python backend: {why}"
-            elif symmetry_only:
-                note = "reduce='symmetry' runs on the Python backend, as asked (backend='python')"
+            if symmetry_only:
+                note = _symmetry_on_kernel(net, sym, backend, dict(stop=stop, branching=branching, condense=condense),
+                                           dict(max_nodes=max_nodes, max_arcs=max_arcs, max_seconds=max_seconds,
+                                                progress=progress))
+                if not isinstance(note, str):
+                    return note  # the quotient, explored by the compiled kernel
     sweep = next((s for s in chosen if isinstance(s, Sweep)), None)
     if sweep is not None:
         from .sweep import sweep_line
@@ -255,6 +249,25 @@ def reduced_state_space(net: Any, reduce: Any, *, max_nodes: int | None = None, 
         info.update(figures)
     ss.reduction = _reduction(net, names, stub, sym, visible, proviso, info)
     return ss
+
+
+def _symmetry_on_kernel(net: Any, sym: Any, backend: str, options: dict, limits: dict) -> Any:
+    """The quotient of *net* by *sym* on the compiled kernel when *backend* allows and
+    it applies, else the note saying why the Python backend runs it (an error when
+    *backend* is ``"compiled"``)."""
+    if backend == "python":
+        return "reduce='symmetry' runs on the Python backend, as asked (backend='python')"
+    why, maps, u = _compiled_symmetry(net, sym, **options)
+    if why is None:
+        from .symmetry_compiled import compiled_quotient
+
+        ss, figures = compiled_quotient(net, sym, maps, u, _quotient_class(), **limits)
+        ss.backend_note = None
+        ss.reduction = _reduction(net, ("symmetry",), None, sym, None, False, figures)
+        return ss
+    if backend == "compiled":
+        raise ReductionError(f"backend='compiled' cannot run reduce='symmetry' on net {net.name}: {why}")
+    return f"reduce='symmetry' runs on the Python backend: {why}"
 
 
 def _compiled_symmetry(net: Any, sym: Any, **options: Any) -> tuple[str | None, Any, Any]:

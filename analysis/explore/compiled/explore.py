@@ -30,6 +30,7 @@ from cpn.errors import CPNError
 from cpn.unfold import Unfolding
 
 from . import kernel as K
+from .symmetry import stabilisers
 from .layout import Layout
 
 __all__ = ["CompiledExplorer", "CompiledStore", "CompiledArcs", "CountOverflow"]
@@ -160,7 +161,7 @@ class CompiledExplorer:
         if len(self.sym_map):
             stab = np.zeros(n, dtype=np.int64)
             lay = self.layout
-            K.stabilisers(self.states, n, lay.nwords, self.sym_map, lay.word, lay.shift, lay.mask, stab)
+            stabilisers(self.states, n, lay.nwords, self.sym_map, lay.word, lay.shift, lay.mask, stab)
             out[1:] = self.sym_order // stab
         return out
 

@@ -29,6 +29,8 @@ from numba.core import cgutils
 from numba.cpython.unsafe.numbers import trailing_zeros
 from numba.extending import intrinsic
 
+from .symmetry import _least_image
+
 # status codes of expand()
 DONE = 0          # the frontier is empty: the space is complete
 BATCH = 1         # the batch of nodes is done; more remain
@@ -227,56 +229,6 @@ def _row_lin3(a, b, r, slot_word, slot_shift, slot_mask, own_r):
     for s in range(len(slot_word)):
         lin += ((a[b, r, slot_word[s]] >> slot_shift[s]) & slot_mask[s]) * own_r[s]
     return lin
-
-
-@njit(cache=True, inline="always")
-def _image(a, b, r, g, nwords, sym_map, slot_word, slot_shift, slot_mask, img):
-    """``img`` = row ``a[b, r]`` with each slot's count moved to its image under permutation *g*."""
-    for w in range(nwords):
-        img[w] = 0
-    for s in range(len(slot_word)):
-        v = (a[b, r, slot_word[s]] >> slot_shift[s]) & slot_mask[s]
-        t = sym_map[g, s]
-        img[slot_word[t]] |= v << slot_shift[t]
-
-
-@njit(cache=True, inline="always")
-def _least_image(a, b, r, nwords, sym_map, slot_word, slot_shift, slot_mask, img):
-    """Replace row ``a[b, r]`` by the least (word by word) of its images under
-    the permutations of *sym_map* and itself."""
-    for w in range(nwords):
-        img[1, w] = a[b, r, w]
-    for g in range(len(sym_map)):
-        _image(a, b, r, g, nwords, sym_map, slot_word, slot_shift, slot_mask, img[0])
-        for w in range(nwords):
-            if img[0, w] != img[1, w]:
-                if img[0, w] < img[1, w]:
-                    for x in range(nwords):
-                        img[1, x] = img[0, x]
-                break
-    for w in range(nwords):
-        a[b, r, w] = img[1, w]
-
-
-@njit(cache=True)
-def stabilisers(states, n, nwords, sym_map, slot_word, slot_shift, slot_mask, out):
-    """Per row ``0 .. n-1`` of *states*, how many permutations of *sym_map* (and
-    the identity) map it to itself, into *out*: the orbit of row *r* has
-    ``group order / out[r]`` members."""
-    a = states.reshape((1, states.shape[0], nwords))
-    img = np.zeros(nwords, dtype=np.uint64)
-    for r in range(n):
-        c = 1
-        for g in range(len(sym_map)):
-            _image(a, 0, r, g, nwords, sym_map, slot_word, slot_shift, slot_mask, img)
-            same = True
-            for w in range(nwords):
-                if img[w] != a[0, r, w]:
-                    same = False
-                    break
-            if same:
-                c += 1
-        out[r] = c
 
 
 @njit(cache=True)
