@@ -73,6 +73,19 @@ def test_no_infinite_sequences_one_result_in_every_format():
         assert any(line.startswith(f"     {t}") and line.endswith(v) for line in text.splitlines())
 
 
+@pytest.mark.parametrize("seed", range(40))
+def test_machine_code_fairness_agrees_with_the_numpy_version(seed):
+    # random graphs of 3 transitions over 12 nodes: chains, cycles, self-loops, trivial SCCs
+    import random
+
+    from analysis.report.sections import _fairness_numpy
+
+    rng = random.Random(seed)
+    moves = {name: {a: rng.randrange(12) for a in rng.sample(range(12), rng.randint(1, 8))} for name in "XYZ"}
+    ss = state_space(graph_net(moves, 12))
+    assert fairness(ss) == _fairness_numpy(ss)
+
+
 def test_liveness_and_home_with_two_terminal_sccs():
     # 0 -> 1 <-> 2 (Y, Z) and 0 -> 3 <-> 4 (Y, W): two terminal SCCs
     net = graph_net({"A": {0: 1}, "B": {0: 3}, "Y": {1: 2, 3: 4}, "Z": {2: 1}, "W": {4: 3}, "D": {5: 5}}, 6)

@@ -161,7 +161,7 @@ class CompiledExplorer:
         if len(self.sym_map):
             stab = np.zeros(n, dtype=np.int64)
             lay = self.layout
-            stabilisers(self.states, n, lay.nwords, self.sym_map, lay.word, lay.shift, lay.mask, stab)
+            stabilisers(self.states, n, lay.nwords, self.sym_map, lay.word, lay.shift, lay.mask, self._bit_slot, stab)
             out[1:] = self.sym_order // stab
         return out
 

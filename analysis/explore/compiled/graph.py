@@ -43,8 +43,8 @@ def _tarjan_into(num_nodes, starts, targets, arc_tr, t, inner, node_ok, filtered
     counter = 0
     ncomp = 0
     for root in range(1, n1):
-        if index[root]:
-            continue
+        if index[root] or (filtered and not node_ok[root]):
+            continue  # (a node not ok keeps component 0: it has no allowed arc)
         counter += 1
         index[root] = counter
         low[root] = counter
@@ -171,7 +171,8 @@ def fairness(num_nodes, starts, targets, arc_tr, num_transitions, inner):
     The commonest verdict in a concurrent net, no fairness, is decided first
     and mostly cheaply: a depth-first search for a cycle among the nodes where
     the transition is enabled stops at the first one it meets.  Only then is
-    the graph's SCC decomposition without the transition's arcs computed."""
+    the SCC decomposition without the transition's arcs computed, over the
+    nodes on some cycle of the whole graph (the others are on none)."""
     n1 = num_nodes + 1
     index = np.zeros(n1, dtype=np.int32)
     low = np.zeros(n1, dtype=np.int32)
@@ -180,7 +181,14 @@ def fairness(num_nodes, starts, targets, arc_tr, num_transitions, inner):
     work_v = np.empty(n1, dtype=np.int32)
     work_i = np.empty(n1, dtype=np.int64)
     colour = np.zeros(n1, dtype=np.uint8)
-    every = np.ones(n1, dtype=np.uint8)
+    # the nodes on some cycle of the whole graph (an arc inner to their SCC): the only ones
+    # that can be on a cycle without a transition's arcs
+    oncycle = np.zeros(n1, dtype=np.uint8)
+    for v in range(1, n1):
+        for a in range(starts[v], starts[v + 1]):
+            if inner[a]:
+                oncycle[v] = 1
+                oncycle[targets[a]] = 1
     enabled = np.zeros(n1, dtype=np.uint8)
     cyclic = np.zeros(n1, dtype=np.uint8)
     out = np.zeros(num_transitions, dtype=np.int64)
@@ -204,14 +212,16 @@ def fairness(num_nodes, starts, targets, arc_tr, num_transitions, inner):
                                                     colour, work_v, work_i):
             out[t] = 3
         else:
-            _tarjan_into(num_nodes, starts, targets, arc_tr, t, inner, every, True, index, low, comp, stack,
+            _tarjan_into(num_nodes, starts, targets, arc_tr, t, inner, oncycle, True, index, low, comp, stack,
                              work_v, work_i)
-            if not _has_cycle(num_nodes, starts, targets, arc_tr, t, inner, every, comp):
+            if not _has_cycle(num_nodes, starts, targets, arc_tr, t, inner, oncycle, comp):
                 out[t] = 0
             else:
                 for v in range(n1):
                     cyclic[v] = 0
                 for v in range(1, n1):
+                    if not oncycle[v]:
+                        continue
                     for a in range(starts[v], starts[v + 1]):
                         if inner[a] and arc_tr[a] != t and comp[v] == comp[targets[a]]:
                             cyclic[comp[v]] = 1

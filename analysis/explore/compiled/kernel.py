@@ -4,10 +4,12 @@ States are rows of ``uint64`` words; each slot (a place and colour of the
 unfolding) is a bit field of its own width inside one word (see
 :mod:`analysis.explore.compiled.layout`).  The kernel expands nodes breadth-first:
 for each unfolded transition of the first priority group with an enabled
-one, it checks the demand, fires into the next free row, hashes the row and
+one, it checks the demand, fires into a scratch row, hashes the row and
 finds or adds it in an open-addressing table (linear probing; each entry
-holds the row's words and its ``int32`` node number, 0 = empty, so a
-look-up touches one place in memory).  It stops at a node boundary when a buffer would
+holds the row's words and its node number, 0 = empty, so a look-up touches
+one place in memory).  Two nodes are in flight: the successors of the next
+node are made, and their table entries prefetched, before this node's are
+looked up, so that the table's memory reads overlap with work.  It stops at a node boundary when a buffer would
 overflow, a limit is reached or a count would not fit its field, and says
 which; the driver (:mod:`analysis.explore.compiled.explore`) grows the buffers,
 widens the fields or ends the run.
@@ -413,10 +415,12 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
                 if not made:
                     break
                 if len(sym_map):
-                    _least_image(scratch, qb, i, nwords, sym_map, slot_word, slot_shift, slot_mask, sym_img)
+                    _least_image(scratch, qb, i, nwords, sym_map, slot_word, slot_shift, slot_mask, bit_slot, sym_img)
                 if parted:
                     d = own_d[u]
-                    lin = plin + d if d else _row_lin3(scratch, qb, i, slot_word, slot_shift, slot_mask, own_r)
+                    # (in full after a transition with resets, or when the row was replaced by its least image)
+                    lin = plin + d if d and not len(sym_map) else _row_lin3(scratch, qb, i, slot_word, slot_shift,
+                                                                             slot_mask, own_r)
                     o = np.int64(_mix(lin) % unparts)
                     if o != me:
                         own[qb, i] = 0
