@@ -15,12 +15,17 @@ state.  Stubborn sets are Valmari's strong stubborn sets:
 Then every dead marking reachable in the full state space is reachable in
 the reduced one, and every dead node of the reduced one is dead in the full
 one (Valmari 1991).  For formulas (``visible`` places, ``proviso=True``) two
-conditions are added: a set holding an enabled *visible* element (one that
-changes a visible place) holds every visible element, and a node whose
+conditions are added: a node is reduced only by a set that holds no enabled
+*visible* element (one that changes a visible place), and a node whose
 reduced successors include a node found no later than itself is expanded
 fully (the cycle proviso for breadth-first search: every cycle of the
 reduced graph then has a fully expanded node).  This preserves LTL without
-next over the visible places (Peled's ample sets C0-C3).
+next over the visible places (Peled's ample sets C0-C3: a strong stubborn
+set gives C1, the first condition is C2, the proviso C3).  The weaker
+condition used before (a set with an enabled visible element holds every
+visible element) is not enough for AF, EG and until: with ``t2`` visible
+and a self-loop ``t1`` independent of it, the set ``{t2}`` loses the path
+that loops on ``t1`` for ever.
 
 **Where dependencies come from.**  For a net with finite colour sets the
 elements are the binding elements of its unfolding (:func:`cpn.unfold.unfold`):
@@ -46,7 +51,7 @@ from cpn import State
 
 from .errors import ReductionError
 
-__all__ = ["StubbornSystem"]
+__all__ = ["StubbornSystem", "check_reducible"]
 
 _MAX_SEEDS = 64  # enabled elements tried as the seed of a stubborn set (the smallest set wins)
 _MAX_SLOTS = 1 << 18      # larger unfoldings: dependencies between transition instances instead
@@ -80,17 +85,7 @@ class StubbornSystem:
     def __init__(self, net: Any, visible: Any = None, proviso: bool = False, level: str = "auto") -> None:
         if level not in ("auto", "bindings", "transitions"):
             raise ReductionError(f"stubborn sets: level must be 'auto', 'bindings' or 'transitions', got {level!r}")
-        if getattr(net, "is_timed", False):
-            raise ReductionError(
-                f"stubborn sets cannot reduce net {net.name}: it is timed, and whether a binding element is "
-                f"enabled then depends on the clock, not only on the transitions that could occur; use "
-                f"reduce='sweep' (the sweep-line, progress = model time) for timed nets")
-        groups = getattr(net, "_groups", None)
-        if groups is not None and len(groups) > 1:
-            raise ReductionError(
-                f"stubborn sets cannot reduce net {net.name}: it has {len(groups)} priority levels "
-                f"({', '.join(str(p) for p, _ in groups)}), and a higher-priority binding element disables "
-                f"lower ones without sharing a place with them; explore it without reduce='stubborn'")
+        check_reducible(net)
         self.base = net
         self.name = net.name
         self.places = net.places
@@ -169,6 +164,21 @@ class StubbornSystem:
         return bes if keep is None else [bes[i] for i in keep]
 
 
+def check_reducible(net: Any) -> None:
+    """Raise :class:`ReductionError` if stubborn sets cannot reduce *net* (timed, several priority levels)."""
+    if getattr(net, "is_timed", False):
+        raise ReductionError(
+            f"stubborn sets cannot reduce net {net.name}: it is timed, and whether a binding element is "
+            f"enabled then depends on the clock, not only on the transitions that could occur; use "
+            f"reduce='sweep' (the sweep-line, progress = model time) for timed nets")
+    groups = getattr(net, "_groups", None)
+    if groups is not None and len(groups) > 1:
+        raise ReductionError(
+            f"stubborn sets cannot reduce net {net.name}: it has {len(groups)} priority levels "
+            f"({', '.join(str(p) for p, _ in groups)}), and a higher-priority binding element disables "
+            f"lower ones without sharing a place with them; explore it without reduce='stubborn'")
+
+
 def _bindings_bound(net: Any) -> int:
     """An upper bound on the binding elements of *net*'s unfolding (without making it)."""
     total = 0
@@ -232,7 +242,6 @@ class _Closure:
         members = {seed}
         stack = [seed]
         found: list[int] = []
-        visible_in = False
         vis = self.visible_set
         conflicts, enablers = self.conflicts, self.enablers
         while stack:
@@ -243,10 +252,10 @@ class _Closure:
                 if len(found) >= limit:
                     self._work += len(members)
                     return None
+                if e in vis:  # a proper set of formulas' stubborn sets holds no enabled visible element
+                    self._work += len(members)
+                    return None
                 more = conflicts(e)
-                if not visible_in and e in vis:
-                    visible_in = True
-                    more = list(more) + list(self.visible_elements)
             else:
                 more = enablers(e, marking)
                 if more is None:
