@@ -1,14 +1,18 @@
 """State-space reductions: stubborn sets and the sweep-line against full exploration.
 
     python benchmarks/bench_reduce.py                      # everything below
-    python benchmarks/bench_reduce.py --only philosophers  # or controller, symmetry, sweep, sweep-dead
+    python benchmarks/bench_reduce.py --only philosophers  # or controller, mcc-stubborn, symmetry, sweep, sweep-dead
     python benchmarks/bench_reduce.py --full-seconds 120   # cap each unreduced search for the deadlock
 
 * **Stubborn sets, dining philosophers** (``models.classic.philosophers.coloured``,
   N = 8, 12, 16, 24, 32): nodes and arcs of the full state space (compiled
-  backend, N <= 14) and of the stubborn-set graph, the time to explore the
-  reduced graph, and the time to *find the deadlock* (breadth-first search
-  stopped at the first dead marking) with and without stubborn sets.
+  backend, N <= 14, ``--full-max``) and of the stubborn-set graph, the CPU
+  time to explore the full graph (compiled) and the reduced graph (compiled
+  and Python backends: the same graph), and the time to *find the deadlock*
+  (breadth-first search stopped at the first dead marking, a Python
+  predicate, so the Python backend) with and without stubborn sets.
+* **Stubborn sets, MCC instances** (``--only mcc-stubborn``, from ``--mcc``):
+  full graph (compiled), stubborn-set graph on both backends, CPU seconds.
 * **Stubborn sets, the robot controller**: the verification configuration
   (``models.controller.net()``) and a larger one (shorter Cartesian segments
   and a bigger PMAC buffer): nodes and time, full and reduced, and the
@@ -46,53 +50,77 @@ def _dead(ss) -> set:
     return {ss.state(n) for n in ss.dead_markings()}
 
 
-def bench_philosophers(ns, full_seconds: float) -> None:
-    print("| N | full nodes / arcs | stubborn nodes / arcs | reduced graph | deadlock found, stubborn | "
-          "deadlock found, full |")
-    print("|---|---|---|---|---|---|")
+def _cpu(fn):
+    """``(result, CPU seconds of this process)``: the machine is shared, so CPU time, not wall-clock."""
+    t = time.process_time()
+    out = fn()
+    return out, time.process_time() - t
+
+
+def _warm() -> None:
+    """Load the compiled kernels (numba's cache) before anything is timed."""
+    net = philosophers.coloured(3)
+    state_space(net), state_space(net, reduce="stubborn", backend="compiled")
+
+
+def bench_philosophers(ns, full_seconds: float, full_max: int = 14) -> None:
+    _warm()
+    print("| N | full nodes / arcs | full, compiled | stubborn nodes / arcs | stubborn, compiled | "
+          "stubborn, python | deadlock found, stubborn (python) | deadlock found, full |")
+    print("|---|---|---|---|---|---|---|---|")
     for n in ns:
         net = philosophers.coloured(n)
-        full = "not explored"
-        if n <= 14:
-            ss = state_space(net)
-            full = f"{ss.num_nodes:,} / {ss.num_arcs:,}"
-        t = time.perf_counter()
-        red = state_space(net, reduce="stubborn")
-        t_red = time.perf_counter() - t
-        assert len(red.dead_markings()) == 1
+        full, t_full = "not explored", "-"
+        if n <= full_max:
+            ss, t = _cpu(lambda: state_space(net, backend="compiled"))
+            full, t_full = f"{ss.num_nodes:,} / {ss.num_arcs:,}", f"{t:.2f} s"
+        comp, t_comp = _cpu(lambda: state_space(net, reduce="stubborn", backend="compiled"))
+        red, t_red = _cpu(lambda: state_space(net, reduce="stubborn", backend="python"))
+        assert len(red.dead_markings()) == 1 and (comp.num_nodes, comp.num_arcs) == (red.num_nodes, red.num_arcs)
 
         def is_dead(s):
             return not net.enabled(s)
 
-        t = time.perf_counter()
-        found = state_space(net, reduce="stubborn", stop=is_dead)
-        t_found = time.perf_counter() - t
+        found, t_found = _cpu(lambda: state_space(net, reduce="stubborn", stop=is_dead))
         assert found.stop_reason == "predicate"
-        t = time.perf_counter()
-        plain = state_space(net, stop=is_dead, max_seconds=full_seconds)
-        t_plain = time.perf_counter() - t
+        plain, t_plain = _cpu(lambda: state_space(net, stop=is_dead, max_seconds=full_seconds))
         plain_txt = (f"{t_plain:.2f} s ({plain.num_nodes:,} nodes)" if plain.stop_reason == "predicate"
                      else f"not found in {full_seconds:.0f} s ({plain.num_nodes:,} nodes)")
-        print(f"| {n} | {full} | {red.num_nodes:,} / {red.num_arcs:,} | {t_red:.2f} s | "
+        print(f"| {n} | {full} | {t_full} | {red.num_nodes:,} / {red.num_arcs:,} | {t_comp:.3f} s | {t_red:.2f} s | "
               f"{t_found:.2f} s ({found.num_nodes:,} nodes) | {plain_txt} |", flush=True)
 
 
 def bench_controller() -> None:
     import models.controller as C
 
-    print("| configuration | full nodes / arcs | time | stubborn nodes / arcs | time | same dead markings |")
-    print("|---|---|---|---|---|---|")
+    print("| configuration | full nodes / arcs | time | stubborn nodes / arcs | time | same dead markings | "
+          "compiled stubborn sets |")
+    print("|---|---|---|---|---|---|---|")
     for label, kw in (("verification (net())", {}), ("max_losses=4, step_mm=10, buffer_size=4", dict(max_losses=4, step_mm=10.0, buffer_size=4))):
         net = C.net(**kw)
-        t = time.perf_counter()
-        full = state_space(net)
-        tf = time.perf_counter() - t
-        t = time.perf_counter()
-        red = state_space(net, reduce="stubborn")
-        tr = time.perf_counter() - t
+        full, tf = _cpu(lambda: state_space(net))
+        red, tr = _cpu(lambda: state_space(net, reduce="stubborn"))
+        comp = "yes" if red.backend == "compiled" else f"no: {red.backend_note}"
         print(f"| {label} | {full.num_nodes:,} / {full.num_arcs:,} | {tf:.1f} s | {red.num_nodes:,} / "
-              f"{red.num_arcs:,} | {tr:.1f} s | {_dead(full) == _dead(red)} ({len(full.dead_markings())}) |",
+              f"{red.num_arcs:,} | {tr:.1f} s | {_dead(full) == _dead(red)} ({len(full.dead_markings())}) | {comp} |",
               flush=True)
+
+
+def bench_mcc_stubborn(mcc: Path, instances) -> None:
+    from cpn import pnml
+
+    _warm()
+    print("| instance | full nodes | full, compiled | stubborn nodes | stubborn, compiled | stubborn, python | "
+          "same dead markings |")
+    print("|---|---|---|---|---|---|---|")
+    for inst in instances:
+        net = pnml.load(mcc / inst / "model.pnml")
+        full, tf = _cpu(lambda: state_space(net, backend="compiled"))
+        comp, tc = _cpu(lambda: state_space(net, reduce="stubborn", backend="compiled"))
+        red, tp = _cpu(lambda: state_space(net, reduce="stubborn", backend="python"))
+        assert (comp.num_nodes, comp.num_arcs) == (red.num_nodes, red.num_arcs)
+        print(f"| {inst} | {full.num_nodes:,} | {tf:.2f} s | {comp.num_nodes:,} | {tc:.2f} s | {tp:.2f} s | "
+              f"{_dead(full) == _dead(comp)} |", flush=True)
 
 
 def bench_symmetry(mcc: Path, instances) -> None:
@@ -211,11 +239,15 @@ def bench_sweep_dead(steps_counts, full_up_to: int, tokens: str = "distinct") ->
 
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--only", choices=("philosophers", "controller", "symmetry", "sweep", "sweep-dead", "sweep-rss"))
+    ap.add_argument("--only", choices=("philosophers", "controller", "mcc-stubborn", "symmetry", "sweep", "sweep-dead", "sweep-rss"))
     ap.add_argument("--mcc", type=Path, default=Path(__file__).resolve().parents[1].parent / "shared" / "reference" / "mcc",
                     help="the MCC models (default ../shared/reference/mcc)")
     ap.add_argument("--instances", nargs="+", default=["Philosophers-COL-000010", "SharedMemory-COL-000010"])
     ap.add_argument("--n", type=int, nargs="+", default=[8, 12, 16, 24, 32])
+    ap.add_argument("--full-max", type=int, default=14, help="philosophers: the full graph up to this N")
+    ap.add_argument("--stubborn-instances", nargs="+", default=[
+        "AirplaneLD-COL-0010", "Peterson-COL-2", "Philosophers-COL-000010", "Referendum-COL-0010",
+        "GlobalResAllocation-COL-03", "TokenRing-COL-010", "Dekker-PT-010", "PermAdmissibility-COL-01"])
     ap.add_argument("--packets", type=int, nargs="+", default=[3, 4, 5])
     ap.add_argument("--full-seconds", type=float, default=60.0)
     ap.add_argument("--full-packets", type=int, default=5, help="explore the full graph up to this many packets")
@@ -227,10 +259,13 @@ def main(argv=None) -> None:
     a = ap.parse_args(argv)
     if a.only in (None, "philosophers"):
         print("\n## Stubborn sets: coloured dining philosophers\n")
-        bench_philosophers(a.n, a.full_seconds)
+        bench_philosophers(a.n, a.full_seconds, a.full_max)
     if a.only in (None, "controller"):
         print("\n## Stubborn sets: the robot controller\n")
         bench_controller()
+    if a.only in (None, "mcc-stubborn"):
+        print("\n## Stubborn sets: MCC instances\n")
+        bench_mcc_stubborn(a.mcc, a.stubborn_instances)
     if a.only in (None, "symmetry"):
         print("\n## Symmetry: MCC instances\n")
         bench_symmetry(a.mcc, a.instances)

@@ -130,14 +130,19 @@ def _visible(net: Any, spec: Stubborn) -> frozenset[int] | None:
         return None
     from ..logic.formulas import as_formula, parse
     from .formulas import _Context, _places
-    from ..logic.formulas import Initial, Named, Predicate
+    from ..logic.formulas import Dead, Initial, Named, Predicate
 
     out: set[int] = {net.place_index(v) for v in spec.visible}
     ctx = _Context(Reduction(("stubborn",), (), ""), {}, net)
     for f in spec.properties:
         f = parse(f) if isinstance(f, str) else as_formula(f)
+        deadlock = _deadlock_only(net, [f])
         for a in ctx.iter_atoms(f):
             if isinstance(a, (Predicate, Named, Initial)):
+                return frozenset(range(len(net.places)))
+            if isinstance(a, Dead) and not deadlock:
+                # dead under a temporal operator next to other atoms (A[ marked("p0") U dead ]): any element
+                # may change whether a marking is dead, so the places it reads are all of them
                 return frozenset(range(len(net.places)))
             for name in _places(a):
                 out.add(net.place_index(name))
@@ -168,13 +173,12 @@ def reduced_state_space(net: Any, reduce: Any, *, max_nodes: int | None = None, 
     """Explore *net* with the reductions of *reduce* (see :func:`analysis.state_space`)."""
     chosen = specs(reduce)
     names = tuple(s.name for s in chosen)
-    if backend == "compiled":
-        raise ReductionError(
-            f"backend='compiled' does not run reductions (reduce={reduce!r}): its kernel fires every enabled "
-            f"binding element of every state of a batch in machine code and interns the successors itself, "
-            f"so there is no point at which a stubborn subset, a canonical orbit representative or a sweep "
-            f"could be chosen per state; use backend='python' or 'auto' (docs/reductions.md, 'Backends')")
-    note = f"reduce={'+'.join(names)!r} runs on the Python backend (the compiled backend explores full graphs)"
+    done = _on_compiled(net, reduce, chosen, backend, max_nodes=max_nodes, max_arcs=max_arcs,
+                        max_seconds=max_seconds, stop=stop, branching=branching, condense=condense,
+                        progress=progress)
+    if not isinstance(done, str):
+        return done
+    note = f"reduce={'+'.join(names)!r} runs on the Python backend: {done}"
     system: Any = net
     info: dict[str, Any] = {}
     stub = sym = None
@@ -238,6 +242,73 @@ def reduced_state_space(net: Any, reduce: Any, *, max_nodes: int | None = None, 
             figures = {"full dead markings": figures["full dead markings"]}
         info.update(figures)
     ss.reduction = _reduction(net, names, stub, sym, visible, proviso, info)
+    return ss
+
+
+def _on_compiled(net: Any, reduce: Any, chosen: tuple, backend: str, **kw: Any) -> Any:
+    """The reduced space explored by the compiled backend, or why not (an error if it was asked for)."""
+    names = tuple(s.name for s in chosen)
+    if backend != "python" and any(isinstance(s, Stubborn) for s in chosen):
+        from .stubborn import check_reducible
+
+        check_reducible(net)  # the reduction's own refusals come first
+    if backend == "python":
+        return "backend='python' was asked for"
+    if len(chosen) > 1 or not isinstance(chosen[0], Stubborn):
+        why = (f"the compiled backend runs reduce='stubborn' alone; {'+'.join(names)!r} needs a choice per state "
+               f"(a canonical orbit representative, a sweep) that its kernel does not make")
+    else:
+        why = _compiled_stubborn(net, chosen[0], forced=backend == "compiled", **kw)
+        if not isinstance(why, str):
+            return why
+    if backend == "compiled":
+        raise ReductionError(f"backend='compiled' cannot run reduce={reduce!r} on net {net.name}: {why} "
+                             f"(docs/reductions.md, 'Backends'); use backend='python' or 'auto'")
+    return why
+
+
+def _compiled_stubborn(net: Any, spec: Stubborn, *, forced: bool, **kw: Any) -> Any:
+    """The stubborn-set graph of *net* explored by the compiled kernel
+    (:mod:`analysis.explore.compiled.stubborn`), or why it cannot be."""
+    from types import SimpleNamespace
+
+    from ..explore import compiled
+
+    if spec.level == "transitions":
+        return "level='transitions' (dependencies between transition instances) runs on the Python backend"
+    why = compiled.why_not(net, stop=kw.pop("stop"), branching=kw.pop("branching"), condense=kw.pop("condense"))
+    if why is not None:
+        return why
+    import numpy as np
+
+    from cpn.unfold import NotUnfoldable, unfold
+
+    from ..explore.compiled.explore import CountOverflow
+    from ..explore.compiled.stubborn import stubborn_state_space, why_not_stubborn
+    from ..explore.compiled.stubborn_deps import TooManyDependencies, dependencies
+
+    try:
+        u = unfold(net)
+    except NotUnfoldable as e:
+        return str(e)
+    why = why_not_stubborn(u)
+    if why is not None:
+        return why
+    visible = _visible(net, spec)
+    if visible is not None and not spec.visible and _deadlock_only(net, spec.properties):
+        visible = None
+    proviso = visible is not None
+    slots = None if visible is None else np.flatnonzero(np.isin(u.slot_place, sorted(visible)))
+    try:
+        deps = dependencies(u, slots)
+        ss, stats = stubborn_state_space(net, u, visible_slots=slots, proviso=proviso, deps=deps, **kw)
+    except (TooManyDependencies, CountOverflow) as e:
+        if forced:
+            raise
+        return str(e)
+    stub = SimpleNamespace(level="bindings", reduced=int(stats[0]), full=int(stats[1]),
+                           proviso_expanded=int(stats[2]), level_note=None)
+    ss.reduction = _reduction(net, ("stubborn",), stub, None, visible, proviso, {"backend": "compiled"})
     return ss
 
 

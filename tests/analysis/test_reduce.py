@@ -81,7 +81,9 @@ def test_stubborn_sets_reduce_the_philosophers_and_name_what_they_keep():
     r = red.reduction
     assert r.methods == ("stubborn",) and r.preserves == ("dead markings",)
     assert r.info["stubborn level"] == "bindings"
-    assert "bindings" not in (red.backend_note or "") and "Python backend" in red.backend_note
+    assert red.backend == "compiled" and red.backend_note is None  # backend="auto": the compiled kernel
+    py = state_space(philosophers.coloured(8), reduce="stubborn", backend="python")
+    assert "Python backend" in py.backend_note and py.reduction.info["stubborn level"] == "bindings"
 
 
 @pytest.mark.parametrize("instance", ["Philosophers-COL-000005", "TokenRing-COL-005", "DatabaseWithMutex-COL-02",
@@ -219,8 +221,8 @@ def test_nets_stubborn_sets_cannot_reduce_are_refused_with_the_reason():
     top.arc(a, t2, None)
     with pytest.raises(ReductionError, match="2 priority levels"):
         state_space(cpn.Net(top), reduce="stubborn")
-    with pytest.raises(ReductionError, match="compiled"):
-        state_space(philosophers.coloured(3), reduce="stubborn", backend="compiled")
+    with pytest.raises(ReductionError, match="compiled backend runs reduce='stubborn' alone"):
+        state_space(philosophers.coloured(3), reduce="stubborn+symmetry", backend="compiled")
 
 
 @pytest.mark.parametrize("bad,why", [("stubbon", "unknown reduction 'stubbon'"), (3, "reduce must be"),
