@@ -173,7 +173,7 @@ def reduced_state_space(net: Any, reduce: Any, *, max_nodes: int | None = None, 
     """Explore *net* with the reductions of *reduce* (see :func:`analysis.state_space`)."""
     chosen = specs(reduce)
     names = tuple(s.name for s in chosen)
-    done = _on_compiled(net, reduce, chosen, backend, max_nodes=max_nodes, max_arcs=max_arcs,
+    done = _on_compiled(net, chosen, backend, max_nodes=max_nodes, max_arcs=max_arcs,
                         max_seconds=max_seconds, stop=stop, branching=branching, condense=condense,
                         progress=progress)
     if not isinstance(done, str):
@@ -245,7 +245,7 @@ def reduced_state_space(net: Any, reduce: Any, *, max_nodes: int | None = None, 
     return ss
 
 
-def _on_compiled(net: Any, reduce: Any, chosen: tuple, backend: str, **kw: Any) -> Any:
+def _on_compiled(net: Any, chosen: tuple, backend: str, **kw: Any) -> Any:
     """The reduced space explored by the compiled backend, or why not (an error if it was asked for)."""
     names = tuple(s.name for s in chosen)
     if backend != "python" and any(isinstance(s, Stubborn) for s in chosen):
@@ -262,7 +262,7 @@ def _on_compiled(net: Any, reduce: Any, chosen: tuple, backend: str, **kw: Any) 
         if not isinstance(why, str):
             return why
     if backend == "compiled":
-        raise ReductionError(f"backend='compiled' cannot run reduce={reduce!r} on net {net.name}: {why} "
+        raise ReductionError(f"backend='compiled' cannot run reduce={'+'.join(names)!r} on net {net.name}: {why} "
                              f"(docs/reductions.md, 'Backends'); use backend='python' or 'auto'")
     return why
 

@@ -279,3 +279,19 @@ def test_compiled_stubborn_sets_on_many_random_nets(case):
     full = state_space(net, backend="python")
     check(net, full=full)
     check_formula(net, formula, full)
+
+
+def test_fields_widen_in_the_middle_of_a_stubborn_run():
+    """OVERFLOW: counts outgrow their bit fields; the node is redone after the rows are re-laid."""
+    top = cpn.Module("Count")
+    places = [top.place(f"{x}{i}", cpn.UNIT, init=[()] * 40 if x == "Budget" else []) for i in range(2)
+              for x in ("Budget", "Acc")]
+    for i in range(2):
+        t = top.transition(f"Move{i}")
+        top.arc(places[2 * i], t, None)
+        top.arc(t, places[2 * i + 1], None)
+    net = cpn.Net(top)
+    comp, py = (state_space(net, reduce="stubborn", backend=b) for b in ("compiled", "python"))
+    assert comp.backend_info["widenings"] > 0
+    assert_same_graph(comp, py)
+    assert dead_states(comp) == dead_states(state_space(net))
