@@ -216,15 +216,17 @@ def test_limits_cut_the_compiled_stubborn_graph_where_python_does(limit):
     assert comp.num_expanded == py.num_expanded
 
 
-def test_small_buffers_grow_without_changing_the_graph(monkeypatch):
-    """GROW in the middle of batches: each node's expansion is undone and redone as a whole."""
-    from analysis.explore.compiled import explore as E
+def test_buffers_grow_in_the_middle_of_a_stubborn_run(monkeypatch):
+    """GROW (1,106 nodes, rows for 1,024 at first): the node that needs room is undone and redone whole."""
+    from analysis.explore.compiled.stubborn import StubbornExplorer
 
-    net = philosophers.coloured(16)
-    plain = state_space(net, reduce="stubborn", backend="compiled")
-    monkeypatch.setattr(E, "_pow2", lambda n: 1 << max(4, int(n - 1).bit_length()))
-    small = state_space(net, reduce="stubborn", backend="compiled")
-    assert_same_graph(small, plain)
+    grown = []
+    grow = StubbornExplorer._grow
+    monkeypatch.setattr(StubbornExplorer, "_grow", lambda self: (grown.append(1), grow(self)))
+    net = philosophers.coloured(24)
+    comp = state_space(net, reduce="stubborn", backend="compiled")
+    assert grown and comp.num_nodes == 1106
+    assert_same_graph(comp, state_space(net, reduce="stubborn", backend="python"))
 
 
 def test_cli_report_reduce_stubborn_backend_compiled(tmp_path):
