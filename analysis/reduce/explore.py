@@ -130,14 +130,19 @@ def _visible(net: Any, spec: Stubborn) -> frozenset[int] | None:
         return None
     from ..logic.formulas import as_formula, parse
     from .formulas import _Context, _places
-    from ..logic.formulas import Initial, Named, Predicate
+    from ..logic.formulas import Dead, Initial, Named, Predicate
 
     out: set[int] = {net.place_index(v) for v in spec.visible}
     ctx = _Context(Reduction(("stubborn",), (), ""), {}, net)
     for f in spec.properties:
         f = parse(f) if isinstance(f, str) else as_formula(f)
+        deadlock = _deadlock_only(net, [f])
         for a in ctx.iter_atoms(f):
             if isinstance(a, (Predicate, Named, Initial)):
+                return frozenset(range(len(net.places)))
+            if isinstance(a, Dead) and not deadlock:
+                # dead under a temporal operator next to other atoms (A[ marked("p0") U dead ]): any element
+                # may change whether a marking is dead, so the places it reads are all of them
                 return frozenset(range(len(net.places)))
             for name in _places(a):
                 out.add(net.place_index(name))
@@ -161,13 +166,6 @@ def _deadlock_only(net: Any, properties: Sequence[Any]) -> bool:
     return True
 
 
-_NOT_ON_KERNEL = (
-    "backend='compiled' does not run reduce={reduce!r}: its kernel fires every enabled binding element of every "
-    "state of a batch in machine code and interns the successors itself, so there is no point at which a stubborn "
-    "subset or a sweep could be chosen per state; it runs reduce='symmetry' alone; use backend='python' or 'auto' "
-    "(docs/reductions.md, 'Backends')")
-
-
 def reduced_state_space(net: Any, reduce: Any, *, max_nodes: int | None = None, max_arcs: int | None = None,
                         max_seconds: float | None = None, stop: Callable | None = None,
                         branching: Any = None, condense: bool = False, progress: bool | None = None,
@@ -176,11 +174,15 @@ def reduced_state_space(net: Any, reduce: Any, *, max_nodes: int | None = None, 
     chosen = specs(reduce)
     names = tuple(s.name for s in chosen)
     symmetry_only = len(chosen) == 1 and isinstance(chosen[0], Symmetry)
-    if backend == "compiled" and not symmetry_only:
-        raise ReductionError(_NOT_ON_KERNEL.format(reduce=reduce))
-    note = f"reduce={'+'.join(names)!r} runs on the Python backend (the compiled backend explores full graphs)"
+    note = None  # symmetry alone: decided below, once its group is checked (_symmetry_on_kernel)
+    if not symmetry_only:
+        done = _on_compiled(net, chosen, backend, max_nodes=max_nodes, max_arcs=max_arcs,
+                            max_seconds=max_seconds, stop=stop, branching=branching, condense=condense,
+                            progress=progress)
+        if not isinstance(done, str):
+            return done
+        note = f"reduce={'+'.join(names)!r} runs on the Python backend: {done}"
     system: Any = net
-    info: dict[str, Any] = {}
     stub = sym = None
     visible = None
     proviso = False
@@ -227,6 +229,16 @@ def reduced_state_space(net: Any, reduce: Any, *, max_nodes: int | None = None, 
         res.reduction = _reduction(net, names, stub, sym, visible, proviso, res.info)
         res.backend_note = note
         return res
+    return _breadth_first(net, system, names, stub, sym, visible, proviso, note, max_nodes=max_nodes,
+                          max_arcs=max_arcs, max_seconds=max_seconds, stop=stop, branching=branching,
+                          condense=condense, progress=progress)
+
+
+def _breadth_first(net: Any, system: Any, names: tuple, stub: Any, sym: Any, visible: Any, proviso: bool,
+                   note: str | None, *, max_nodes: int | None, max_arcs: int | None, max_seconds: float | None,
+                   stop: Callable | None, branching: Any, condense: bool, progress: bool | None) -> Any:
+    """The reduced graph of the wrapped *system* by the Python backend's breadth-first explorer."""
+    info: dict[str, Any] = {}
     from ..explore.bfs import BreadthFirst
     from ..explore.statespace import StateSpace
 
@@ -248,6 +260,74 @@ def reduced_state_space(net: Any, reduce: Any, *, max_nodes: int | None = None, 
             figures = {"full dead markings": figures["full dead markings"]}
         info.update(figures)
     ss.reduction = _reduction(net, names, stub, sym, visible, proviso, info)
+    return ss
+
+
+def _on_compiled(net: Any, chosen: tuple, backend: str, **kw: Any) -> Any:
+    """The reduced space explored by the compiled backend, or why not (an error if it was asked for)."""
+    names = tuple(s.name for s in chosen)
+    if backend != "python" and any(isinstance(s, Stubborn) for s in chosen):
+        from .stubborn import check_reducible
+
+        check_reducible(net)  # the reduction's own refusals come first
+    if backend == "python":
+        return "backend='python' was asked for"
+    if len(chosen) > 1 or not isinstance(chosen[0], Stubborn):
+        why = (f"the compiled backend runs reduce='stubborn' or reduce='symmetry' alone; {'+'.join(names)!r} needs "
+               f"choices per state (a stubborn subset and an orbit representative, or a sweep) that its kernel "
+               f"does not combine")
+    else:
+        why = _compiled_stubborn(net, chosen[0], forced=backend == "compiled", **kw)
+        if not isinstance(why, str):
+            return why
+    if backend == "compiled":
+        raise ReductionError(f"backend='compiled' cannot run reduce={'+'.join(names)!r} on net {net.name}: {why} "
+                             f"(docs/reductions.md, 'Backends'); use backend='python' or 'auto'")
+    return why
+
+
+def _compiled_stubborn(net: Any, spec: Stubborn, *, forced: bool, **kw: Any) -> Any:
+    """The stubborn-set graph of *net* explored by the compiled kernel
+    (:mod:`analysis.explore.compiled.stubborn`), or why it cannot be."""
+    from types import SimpleNamespace
+
+    from ..explore import compiled
+
+    if spec.level == "transitions":
+        return "level='transitions' (dependencies between transition instances) runs on the Python backend"
+    why = compiled.why_not(net, stop=kw.pop("stop"), branching=kw.pop("branching"), condense=kw.pop("condense"))
+    if why is not None:
+        return why
+    import numpy as np
+
+    from cpn.unfold import NotUnfoldable, unfold
+
+    from ..explore.compiled.explore import CountOverflow
+    from ..explore.compiled.stubborn import stubborn_state_space, why_not_stubborn
+    from ..explore.compiled.stubborn_deps import TooManyDependencies, dependencies
+
+    try:
+        u = unfold(net)
+    except NotUnfoldable as e:
+        return str(e)
+    why = why_not_stubborn(u)
+    if why is not None:
+        return why
+    visible = _visible(net, spec)
+    if visible is not None and not spec.visible and _deadlock_only(net, spec.properties):
+        visible = None
+    proviso = visible is not None
+    slots = None if visible is None else np.flatnonzero(np.isin(u.slot_place, sorted(visible)))
+    try:
+        deps = dependencies(u, slots)
+        ss, stats = stubborn_state_space(net, u, visible_slots=slots, proviso=proviso, deps=deps, **kw)
+    except (TooManyDependencies, CountOverflow) as e:
+        if forced:
+            raise
+        return str(e)
+    stub = SimpleNamespace(level="bindings", reduced=int(stats[0]), full=int(stats[1]),
+                           proviso_expanded=int(stats[2]), level_note=None)
+    ss.reduction = _reduction(net, ("stubborn",), stub, None, visible, proviso, {"backend": "compiled"})
     return ss
 
 
