@@ -149,7 +149,15 @@ class _Context:
             if isinstance(a, Enabled):
                 return ("enabled(...) is read off the arcs of the graph, and a stubborn-set graph omits arcs; "
                         "write the condition over markings")
-            if top or isinstance(a, (Dead, Const)):
+            if top or isinstance(a, Const):
+                continue
+            if isinstance(a, Dead):
+                # under a temporal operator, dead is an atom of every place (any step may lead to a dead
+                # marking): kept only when every place is visible
+                if self.r.visible is not None and len(self.r.visible) < len(self.net.places):
+                    return ("dead under a temporal operator depends on every place, but only the places of the "
+                            "formulas given to Stubborn(properties=...) are visible; give this formula there, "
+                            "which makes every place visible")
                 continue
             if isinstance(a, Initial):
                 if self.r.visible is not None:

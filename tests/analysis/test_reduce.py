@@ -329,3 +329,17 @@ def test_deadlock_properties_need_no_cycle_proviso():
     assert not ctl.check(red, "AG not dead").holds
     eat = state_space(net, reduce=Stubborn(properties=["AG not dead", 'AG tokens("Eat") <= 4']))
     assert eat.reduction.proviso is True
+
+
+def test_dead_under_a_temporal_operator_needs_every_place_visible():
+    # the graph keeps the places of AG tokens("Eat") <= 3 only; dead depends on every place
+    net = philosophers.coloured(4)
+    q = state_space(net, reduce=Stubborn(properties=['AG tokens("Eat") <= 3']))
+    assert len(q.reduction.info["visible places"]) < len(net.places)
+    formula = 'A[ not marked("Eat") U dead ]'
+    with pytest.raises(ReductionRefused, match="dead under a temporal operator"):
+        ctl.check(q, formula)
+    # given to the reduction, it makes every place visible, and the verdict is the full graph's
+    both = state_space(net, reduce=Stubborn(properties=[formula]))
+    assert len(both.reduction.info["visible places"]) == len(net.places)
+    assert ctl.check(both, formula).holds == ctl.check(state_space(net), formula).holds
