@@ -124,6 +124,14 @@ class StateSpace:
             self._np[key] = self._store.place_column(place)
         return self._np[key]
 
+    def count_bounds(self) -> tuple | None:
+        """The store's one-pass bounds (:meth:`analysis.explore.compiled.explore.CompiledStore.count_bounds`:
+        per place index its integer bounds and multiset bounds as ``{colour: count}``,
+        and the most tokens in one marking), or ``None`` when the store has no such
+        pass; :func:`analysis.report.sections.boundedness` then reads the place columns."""
+        bounds = getattr(self._store, "count_bounds", None)
+        return None if bounds is None else self.derived("count bounds", lambda ss: bounds())
+
     def node_of(self, state: State) -> int | None:
         """The node of *state*, or ``None`` if it was not found.
 

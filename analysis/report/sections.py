@@ -263,6 +263,15 @@ def boundedness(ss: StateSpace) -> Boundedness:
     lower: dict[str, MultiSet] = {}
     if ss.num_nodes == 0:
         return Boundedness({}, {}, {}, None, None, {}, {})  # type: ignore[arg-type]
+    fast = ss.count_bounds() if hasattr(ss, "count_bounds") else None
+    if fast is not None:  # the compiled store's one pass over its packed rows
+        ints, ups, lows, most = fast
+        for p in net.places:
+            integer[p.name] = ints[p.index]
+            upper[p.name] = MultiSet(ups[p.index])
+            lower[p.name] = MultiSet(lows[p.index])
+        return _bounds(net, integer, upper, lower, max((max(u.values()) for u in ups.values() if u), default=0),
+                       most)
     columns = []
     total = 0
     for p in net.places:
@@ -289,6 +298,10 @@ def boundedness(ss: StateSpace) -> Boundedness:
         lower[p.name] = MultiSet(low)
         if up:
             max_in_place = max(max_in_place, max(up.values()))
+    return _bounds(net, integer, upper, lower, max_in_place, int(per_marking.max()) if len(per_marking) else 0)
+
+
+def _bounds(net: Any, integer: dict, upper: dict, lower: dict, max_in_place: int, per_marking: int) -> Boundedness:
     order = sorted(integer)
     cs = {p.name: p.colour_set for p in net.places}
     return Boundedness(
@@ -296,7 +309,7 @@ def boundedness(ss: StateSpace) -> Boundedness:
         {k: upper[k] for k in order},
         {k: lower[k] for k in order},
         max_in_place,
-        int(per_marking.max()) if len(per_marking) else 0,
+        per_marking,
         {k: _text(upper[k], cs[k]) for k in order},
         {k: _text(lower[k], cs[k]) for k in order},
     )

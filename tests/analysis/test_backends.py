@@ -364,3 +364,19 @@ def test_place_columns_of_places_wider_than_a_word(colours_on_place):
         ids, values = co.place_column(p)
         assert [values[i] for i in ids.tolist()] == [co.state(n).marking[p] for n in co.nodes()]
     assert boundedness(py) == boundedness(co)
+
+
+@pytest.mark.parametrize("name", sorted(MODELS) + sorted(PARTIAL))
+@pytest.mark.parametrize("limit", [{}, {"max_nodes": 1}, {"max_nodes": 40}])
+def test_one_pass_bounds_equal_the_place_columns(name, limit, monkeypatch):
+    # the compiled store's one pass over its rows against the general path over place columns
+    from analysis.explore.statespace import StateSpace
+    from analysis.report.sections import boundedness
+
+    net = (MODELS.get(name) or PARTIAL[name])()
+    kw = limit or ({"max_nodes": 3000} if name in PARTIAL else {})
+    co = state_space(net, backend="compiled", **kw)
+    fast = boundedness(co)
+    assert co.count_bounds() is not None
+    monkeypatch.setattr(StateSpace, "count_bounds", lambda self: None)
+    assert boundedness(state_space(net, backend="compiled", **kw)) == fast

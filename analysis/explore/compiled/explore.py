@@ -507,6 +507,28 @@ class CompiledStore:
         n = int(K.find_packed(self._table, self.layout.nwords, row[0]))
         return n if 1 <= n <= len(self.rows) else None
 
+    def count_bounds(self) -> tuple | None:
+        """``(integer, upper, lower, most in one marking)`` over every node in one
+        pass: per place index its ``(upper, lower)`` number of tokens and its
+        upper and lower multiset bounds as ``{colour: count}``; ``None`` when a sum
+        of counts could pass 2**63 (the general path counts in Python integers)."""
+        lay, u = self.layout, self.unfolding
+        if float(lay.mask.astype(np.float64).sum()) >= 2.0 ** 62:
+            return None
+        S, P = len(lay.widths), len(u.place_lo) - 1
+        slot_hi, slot_lo = np.zeros(S, dtype=np.int64), np.zeros(S, dtype=np.int64)
+        place_hi, place_lo = np.zeros(P, dtype=np.int64), np.zeros(P, dtype=np.int64)
+        most = K.count_bounds(self.rows, len(self), lay.word, lay.shift, lay.mask,
+                              np.asarray(u.place_lo, dtype=np.int64), slot_hi, slot_lo, place_hi, place_lo)
+        values = u.slot_value
+        integer, upper, lower = {}, {}, {}
+        for p in range(P):
+            a, b = int(u.place_lo[p]), int(u.place_lo[p + 1])
+            integer[p] = (int(place_hi[p]), int(place_lo[p]))
+            upper[p] = {values[s]: int(slot_hi[s]) for s in range(a, b) if slot_hi[s] > 0}
+            lower[p] = {values[s]: int(slot_lo[s]) for s in range(a, b) if slot_lo[s] > 0}
+        return integer, upper, lower, int(most)
+
     def place_column(self, place: int) -> tuple[np.ndarray, Sequence[MultiSet]]:
         """``(ids, values)`` as :meth:`analysis.explore.store.StateStore.place_column`: the
         distinct multisets of place *place* and, per node, which one it holds."""

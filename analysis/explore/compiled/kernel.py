@@ -553,6 +553,42 @@ def unpack_rows(states, lo, hi, slot_word, slot_shift, slot_mask, s_lo, s_hi, ou
 
 
 @njit(cache=True)
+def count_bounds(states, n, slot_word, slot_shift, slot_mask, place_lo, slot_hi, slot_lo, place_hi, place_lo_out):
+    """In one pass over rows ``0 .. n-1``: per slot its largest and smallest
+    count (*slot_hi*, *slot_lo*), per place its largest and smallest number of
+    tokens (*place_hi*, *place_lo_out*); returns the most tokens in one row.
+    The caller makes sure no sum can pass 2**63."""
+    S = len(slot_word)
+    P = len(place_lo) - 1
+    for s in range(S):
+        slot_hi[s] = 0
+        slot_lo[s] = -1
+    for p in range(P):
+        place_hi[p] = 0
+        place_lo_out[p] = -1
+    most = 0
+    for r in range(n):
+        row_total = 0
+        for p in range(P):
+            tot = 0
+            for s in range(place_lo[p], place_lo[p + 1]):
+                v = np.int64((states[r, slot_word[s]] >> slot_shift[s]) & slot_mask[s])
+                tot += v
+                if v > slot_hi[s]:
+                    slot_hi[s] = v
+                if slot_lo[s] < 0 or v < slot_lo[s]:
+                    slot_lo[s] = v
+            if tot > place_hi[p]:
+                place_hi[p] = tot
+            if place_lo_out[p] < 0 or tot < place_lo_out[p]:
+                place_lo_out[p] = tot
+            row_total += tot
+        if row_total > most:
+            most = row_total
+    return most
+
+
+@njit(cache=True)
 def repack(old, n, old_word, old_shift, old_mask, new, new_word, new_shift):
     """Rows ``0 .. n-1`` of *old* re-laid into *new* (the fields widened)."""
     S = len(old_word)
