@@ -125,7 +125,7 @@ class StateSpace:
         return self._np[key]
 
     def count_bounds(self) -> tuple | None:
-        """The store's one-pass bounds (:meth:`analysis.explore.compiled.explore.CompiledStore.count_bounds`:
+        """The store's one-pass bounds (:meth:`analysis.explore.compiled.store.CompiledStore.count_bounds`:
         per place index its integer bounds and multiset bounds as ``{colour: count}``,
         and the most tokens in one marking), or ``None`` when the store has no such
         pass; :func:`analysis.report.sections.boundedness` then reads the place columns."""
