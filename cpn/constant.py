@@ -40,11 +40,10 @@ _onew = object.__new__
 class ConstantTransition:
     """The data of one constant transition instance (see the module docstring)."""
 
-    __slots__ = ("where", "demands", "updates", "instance", "reads", "writes", "inputs", "outputs", "memo_places",
-                 "_ns")
+    __slots__ = ("where", "demands", "updates", "instance", "reads", "writes", "inputs", "outputs", "memo_places")
 
     def __init__(self, where: str, demands: tuple, updates: tuple, inputs: frozenset[int],
-                 outputs: frozenset[int]) -> None:
+                 outputs: frozenset[int], writes: frozenset[int] | None = None) -> None:
         self.where = where
         #: per input place, sorted: (place, ((value, count), ...)) -- what its arcs take, summed by value
         self.demands = demands
@@ -54,9 +53,13 @@ class ConstantTransition:
         self.inputs = inputs
         self.outputs = outputs
         self.reads = inputs
-        self.writes = frozenset(p for p, _, _ in updates)
+        self.writes = frozenset([u[0] for u in updates]) if writes is None else writes
         self.memo_places = self.writes  # untimed, no resets, constant terms: every written place
-        self._ns = {"_labels": {}, "_src": []}  # for the messages of cpn.runtime.explain
+
+    @property
+    def _ns(self) -> dict:
+        """The namespace the messages of :mod:`cpn.runtime` read (made for an error only)."""
+        return {"_labels": {}, "_src": []}
 
     # -- what the generated functions do ---------------------------------
     def enabled(self, M: tuple) -> bool:
@@ -151,13 +154,23 @@ def _constant_terms(inscription: Any) -> tuple[int, Any] | None:
 
 class ConstantMemo:
     """What :func:`constant_transition` learns once per net: each inscription object's
-    ``(value, count, token hash)`` (None: not constant), and the colour sets found to hold ``()``."""
+    ``(value, count, token hash)`` (None: not constant), and the colour sets (and the places
+    of the net's place list) found to hold ``()``."""
 
-    __slots__ = ("terms", "checked")
+    __slots__ = ("terms", "checked", "_unit_places", "_places")
 
     def __init__(self) -> None:
         self.terms: dict[int, tuple[Any, tuple | None]] = {}   # id -> (the object, kept alive; its term)
         self.checked: set[tuple[int, Any]] = set()   # (id of a colour set, ()) found in it
+        self._unit_places: set[int] = set()
+        self._places: Any = None
+
+    def unit_places(self, places: list) -> set[int]:
+        """The indices of the places of *places* whose colour sets were found to hold ``()``."""
+        if self._places is not places:
+            self._places = places
+            self._unit_places = set()
+        return self._unit_places
 
     def term(self, inscription: Any) -> tuple | None:
         e = self.terms.get(id(inscription))
@@ -174,58 +187,101 @@ def constant_transition(ft: FlatTransition, places: list[FlatPlace], timed_net: 
     """The data of *ft* when it is a constant transition (see the module docstring), else None.
 
     A net passes one *memo* for all its transitions."""
+    # Long by design: run once per transition of a net that may have 100,000s; the arcs are sorted by place and summed in one loop, the common case of one arc per place inline.
     tr = ft.decl
     if timed_net or tr.guard or tr.code is not None or tr.outputs or callable(tr.delay) or tr.delay:
         return None
     if memo is None:
         memo = ConstantMemo()
-    ins: dict[int, list] = {}    # place -> [(value, count, hash, inscription)], arc order, count > 0
-    outs: dict[int, list] = {}
-    in_objs: dict[int, list] = {}   # place -> the inscriptions as written, for pure reads
-    out_objs: dict[int, list] = {}
+    known = memo.terms
+    # place -> [(is input, term, inscription)], in arc order; and the nonzero output terms, in arc order
+    by_place: dict[int, list] = {}
+    out_terms: list = []
+    # the places with a nonzero input (output) term, in the order of the first such arc: the
+    # frozensets below are made from dicts of them, so they iterate in the same order as ever
+    ins: dict[int, None] = {}
+    outs: dict[int, None] = {}
     for arc in ft.arcs:
         kind = arc.kind
         if arc.delay is not None or (kind != "in" and kind != "out"):
             return None
-        term = memo.term(arc.inscription)
+        obj = arc.inscription
+        e = known.get(id(obj))
+        term = e[1] if e is not None and e[0] is obj else memo.term(obj)
         if term is None:
             return None
         p = arc.place
-        if kind == "in":
-            side, objs = ins, in_objs
+        entry = (kind == "in", term, obj)
+        at = by_place.get(p)
+        if at is None:
+            by_place[p] = [entry]
         else:
-            side, objs = outs, out_objs
-        objs.setdefault(p, []).append(arc.inscription)
+            at.append(entry)
         if term[1]:
-            side.setdefault(p, []).append(term)
-    if check_colours:
-        checked = memo.checked
-        for p, terms in outs.items():
-            cs = places[p].colour_set
-            for term in terms:
-                v = term[0]
-                key = (id(cs), v) if v == () and type(v) is tuple else None  # P/T nets: always ()
-                if key is None or key not in checked:
-                    cs.check(v, f"transition {ft.name}, output arc to place {places[p].name}")
-                    if key is not None:
-                        checked.add(key)
+            if kind == "in":
+                ins[p] = None
+            else:
+                outs[p] = None
+                out_terms.append((p, term))
+    if check_colours and out_terms:
+        _check_outputs(ft, places, out_terms, memo)
     demands = []
-    for p in sorted(ins):
-        terms = ins[p]
-        if len(terms) == 1:
-            demands.append((p, ((terms[0][0], terms[0][1]),)))
-            continue
-        dem: dict = {}
-        for v, k, _ in terms:
-            dem[v] = dem.get(v, 0) + k
-        demands.append((p, tuple(dem.items())))
     updates = []
-    for p in sorted(ins.keys() | outs.keys()):
-        if p in in_objs and p in out_objs and _same_objects(in_objs[p], out_objs[p]):
+    for p in sorted(by_place):
+        at = by_place[p]
+        if len(at) == 1:  # one arc on the place: P/T nets but for double arcs
+            is_in, term, _ = at[0]
+            if term[1]:
+                if is_in:
+                    demands.append((p, ((term[0], term[1]),)))
+                    updates.append((p, (term,), ()))
+                else:
+                    updates.append((p, (), (term,)))
+            continue
+        takes = tuple([t for i, t, _ in at if i and t[1]])
+        gives = tuple([t for i, t, _ in at if not i and t[1]])
+        if takes:
+            if len(takes) == 1:
+                demands.append((p, ((takes[0][0], takes[0][1]),)))
+            else:
+                dem: dict = {}
+                for v, k, _ in takes:
+                    dem[v] = dem.get(v, 0) + k
+                demands.append((p, tuple(dem.items())))
+        if not takes and not gives:
+            continue
+        if _same_objects([o for i, _, o in at if i], [o for i, _, o in at if not i]):
             continue  # a pure read: the occurrence leaves the place alone
-        updates.append((p, tuple(ins.get(p, ())), tuple(outs.get(p, ()))))
+        updates.append((p, takes, gives))
     return ConstantTransition(f"transition {ft.name}", tuple(demands), tuple(updates), frozenset(ins),
-                              frozenset(outs))
+                              frozenset(outs), frozenset([u[0] for u in updates]))
+
+
+def _check_outputs(ft: FlatTransition, places: list[FlatPlace], out_terms: list, memo: ConstantMemo) -> None:
+    """Check the tokens the output arcs of *ft* produce against their places' colour sets;
+    ``()`` is checked once per colour set (a P/T net's every arc)."""
+    unit = memo.unit_places(places)
+    for p, term in out_terms:
+        v = term[0]
+        if p not in unit or type(v) is not tuple or v:
+            break
+    else:
+        return  # every token is () on a place whose colour set was found to hold it
+    checked = memo.checked
+    outs: dict[int, list] = {}  # per place in the order of its first arc, then in arc order
+    for p, term in out_terms:
+        outs.setdefault(p, []).append(term)
+    for p, terms in outs.items():
+        cs = places[p].colour_set
+        for term in terms:
+            v = term[0]
+            key = (id(cs), v) if v == () and type(v) is tuple else None  # P/T nets: always ()
+            if key is None or key not in checked:
+                cs.check(v, f"transition {ft.name}, output arc to place {places[p].name}")
+                if key is not None:
+                    checked.add(key)
+            if key is not None:
+                unit.add(p)
 
 
 def _same_objects(a: list, b: list) -> bool:

@@ -133,14 +133,18 @@ def flatten(top: Module) -> FlatNet:
                 places.append(FlatPlace(idx, iname, pl.colour_set, pl.init, module.name, k, [iname]))
             local[pl.name] = idx
             aliases[iname] = idx
+        instances: dict[int, list[FlatArc]] = {}  # id of a transition of the module -> its instance's arcs
         for tr in module.transitions:
             iname = f"{module.name}'{tr.name} {k}"
             ft = FlatTransition(len(transitions), iname, tr, module, k)
             transitions.append(ft)
             taliases[iname] = ft.index
+            instances[id(tr)] = ft.arcs
         for arc in module.arcs:
-            ft = transitions[taliases[f"{module.name}'{arc.transition.name} {k}"]]
-            ft.arcs.append(FlatArc(arc.kind, local[arc.place.name], arc.inscription, arc.delay, arc.weight))
+            fas = instances.get(id(arc.transition))
+            if fas is None:  # a transition object the module did not make: found by its name
+                fas = transitions[taliases[f"{module.name}'{arc.transition.name} {k}"]].arcs
+            fas.append(FlatArc(arc.kind, local[arc.place.name], arc.inscription, arc.delay, arc.weight))
         for sub in module.substitutions:
             submap: dict[str, int] = {}
             for port in sub.submodule.ports:

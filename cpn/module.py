@@ -356,6 +356,39 @@ class Module:
         self._note_vars(terms)
         return arc
 
+    def add_arcs(self, arcs: Iterable[tuple[Any, Any, Any]]) -> None:
+        """Add many arcs at once: each ``(source, target, inscription)`` as ``arc(source, target, inscription)``.
+
+        The same arcs, in the same order, with the same checks and errors as one
+        :meth:`arc` call each; faster for a large net (a P/T net read from PNML):
+        an arc between a :class:`Place` and a :class:`Transition` of this module
+        has its inscription checked once per inscription object.
+
+        >>> from cpn import UNIT
+        >>> m = Module("M")
+        >>> a, t = m.place("A", UNIT), m.transition("T")
+        >>> m.add_arcs([(a, t, None), (t, a, None), ("A", "T", None)])
+        >>> m.arcs
+        (<in arc A - T>, <out arc A - T>, <in arc A - T>)
+        """
+        seen: dict[int, Any] = {}  # id -> an inscription already checked (kept alive, so the id is its own)
+        append = self._arcs.append
+        for source, target, inscription in arcs:
+            ts, tt = type(source), type(target)
+            if ts is Place and tt is Transition and source.module is self and target.module is self:
+                pl, tr, kind = source, target, "in"
+            elif ts is Transition and tt is Place and source.module is self and target.module is self:
+                pl, tr, kind = target, source, "out"
+            else:
+                self.arc(source, target, inscription)
+                continue
+            if inscription is None:
+                inscription = ()
+            if seen.get(id(inscription)) is not inscription:
+                self._note_vars(term_list(inscription))  # validates, as arc() does
+                seen[id(inscription)] = inscription
+            append(Arc(pl, tr, kind, inscription, None))
+
     def both(self, place: Any, transition: Any, inscription: Any = None) -> Arc:
         """A double arc (consume and produce the same tokens)."""
         return self.arc(place, transition, inscription, both=True)

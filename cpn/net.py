@@ -47,6 +47,7 @@ from .encoding import encode_state
 from .succ_cache import SuccessorCache
 from .errors import CPNError, ModelError, NotEnabledError, UnknownElementError
 from .flatten import flatten
+from .gcpause import paused_gc
 from .inscriptions import Var
 from .module import Module
 from .multiset import MultiSet, TimedMultiSet
@@ -91,7 +92,11 @@ class Net:
         for k, v in self.properties.items():
             if not isinstance(k, str) or not isinstance(v, str):
                 raise ModelError(f"net {self.name}: properties must map names to formula texts, got {k!r}: {v!r}")
-        flat = flatten(top)
+        with paused_gc():  # a large net is millions of objects (cpn.gcpause)
+            self._build(flatten(top), declarations, check_colours)
+
+    def _build(self, flat: Any, declarations: Iterable[Var], check_colours: bool) -> None:
+        """The instances, the compiled transitions, the initial state and the priority groups of *flat*."""
         self._flat = flat
         globals_: dict[str, Var] = {}
         for v in declarations:
@@ -116,7 +121,8 @@ class Net:
         for c, ti in zip(compiled, self.transitions):
             c.bind_instance(ti)  # the fused successor generator yields binding elements of ti
         for ti, ft in zip(self.transitions, flat.transitions):
-            ti.colour_sets = tuple(_var_cs(ft, v, globals_) for v in ti.variables)  # type: ignore[attr-defined]
+            if ti.variables:  # else the instance's () already
+                ti.colour_sets = tuple(_var_cs(ft, v, globals_) for v in ti.variables)  # type: ignore[attr-defined]
         self.is_timed = any(p.colour_set.timed for p in self.places)
         self._place_alias = dict(flat.aliases)
         self._trans_alias = dict(flat.transition_aliases)

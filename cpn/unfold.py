@@ -48,6 +48,7 @@ from typing import Any
 import numpy as np
 
 from .errors import CPNError
+from .gcpause import paused_gc
 from .inscriptions import NOW, Const, Pattern, Tuple, Var, parameters, term_list
 from .multiset import MultiSet
 from .state import BindingElement
@@ -211,8 +212,62 @@ def _add(acc: dict, term: Any, k: int, binding: dict) -> None:
         acc[r] = acc.get(r, 0) + k
 
 
+def _constant_rows(const: Any, index: list[dict], place_lo: list[int]) -> tuple[list, list] | None:
+    """The demand and the effect of a constant transition (:mod:`cpn.constant`: no variables,
+    guard, inhibitor or reset arcs; its one binding is the empty one) as ``(slot, count)``
+    lists sorted by slot, as the general path of :func:`unfold` makes them from its arcs:
+    the same sums per slot, zero effects left out.  None when a token has no slot or a count
+    reaches 2**62: the general path then fails with the reason.  The produced tokens need
+    no colour check here: the net checked them when it was built (``check_colours``, which
+    :func:`unfold` requires).
+
+    >>> import cpn
+    >>> m = cpn.Module("M")
+    >>> a, b = m.place("A", cpn.UNIT, init=[()]), m.place("B", cpn.UNIT)
+    >>> t = m.transition("T")
+    >>> _ = m.arc(a, t, cpn.Copies(2, cpn.Const(()))); _ = m.arc(t, b); _ = m.both(b, t)
+    >>> net = cpn.Net(m)
+    >>> _constant_rows(net._compiled[0].constant, [{(): 0}, {(): 0}], [0, 1, 2])
+    ([(0, 2), (1, 1)], [(0, -2), (1, 1)])
+    """
+    pre: dict[int, int] = {}
+    for p, dem in const.demands:
+        at = index[p]
+        lo = place_lo[p]
+        for v, k in dem:
+            j = at.get(v)
+            if j is None or k >= _BIG:
+                return None
+            pre[lo + j] = k
+    delta = {s: -n for s, n in pre.items()}
+    for p, _, gives in const.updates:
+        at = index[p]
+        lo = place_lo[p]
+        for v, k, _ in gives:
+            j = at.get(v)
+            if j is None:
+                return None
+            s = lo + j
+            delta[s] = delta.get(s, 0) + k
+    if not const.inputs.isdisjoint(const.outputs):
+        demand_of = dict(const.demands)
+        for p in (const.inputs & const.outputs) - const.writes:  # pure reads: what is taken is put back
+            at = index[p]
+            lo = place_lo[p]
+            for v, k in demand_of[p]:
+                delta[lo + at[v]] += k
+    if delta and (max(delta.values()) >= _BIG or min(delta.values()) <= -_BIG):
+        return None
+    return sorted(pre.items()), [(s, n) for s, n in sorted(delta.items()) if n]
+
+
 def unfold(net: Any, max_slots: int = MAX_SLOTS, max_transitions: int = MAX_TRANSITIONS) -> Unfolding:
     """The unfolding of *net* (see the module docstring), or :class:`NotUnfoldable`."""
+    with paused_gc():  # a binding element per unfolded transition: many objects for a large net (cpn.gcpause)
+        return _unfold(net, max_slots, max_transitions)
+
+
+def _unfold(net: Any, max_slots: int, max_transitions: int) -> Unfolding:
     # Long by design: one pass over the transitions: bindings enumerated, guards and arcs evaluated, demand and effect vectors built, with the limits and the error context of each step in view.
     from .runtime import code_out as _code_out
 
@@ -259,9 +314,29 @@ def unfold(net: Any, max_slots: int = MAX_SLOTS, max_transitions: int = MAX_TRAN
     eff_ptr, eff_slot, eff_delta = [0], [], []
     inh_ptr, inh_lo, inh_hi, inh_w = [0], [], [], []
     rst_ptr, rst_lo, rst_hi = [0], [], []
+    compiled = net._compiled
     for g, (_, members) in enumerate(net._groups):
         for ti in members:
             t = net.transitions[ti]
+            const = compiled[ti].constant
+            rows = None if const is None else _constant_rows(const, index, place_lo)
+            if rows is not None:  # a constant transition (every one of a P/T net): its one binding, from its data
+                if len(labels) + 1 > max_transitions:
+                    raise _fail(net, f"it has more than {max_transitions} binding elements (transition {t.name} "
+                                     f"alone has at least 1)")
+                labels.append(BindingElement(t, ()))
+                groups.append(g)
+                for s_, n_ in rows[0]:
+                    pre_slot.append(s_)
+                    pre_count.append(n_)
+                pre_ptr.append(len(pre_slot))
+                for s_, n_ in rows[1]:
+                    eff_slot.append(s_)
+                    eff_delta.append(n_)
+                eff_ptr.append(len(eff_slot))
+                inh_ptr.append(len(inh_lo))
+                rst_ptr.append(len(rst_lo))
+                continue
             ft = flat.transitions[ti]
             decl = ft.decl
             ins: list[tuple[int, int, Any]] = []

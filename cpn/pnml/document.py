@@ -22,7 +22,9 @@ from __future__ import annotations
 import re
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
+from functools import lru_cache
 
+from ..gcpause import paused_gc
 from .errors import PNMLError
 
 __all__ = ["Node", "ArcNode", "Document", "parse_document", "local", "describe", "child", "children", "text_of",
@@ -85,12 +87,15 @@ def net_kind(net: ET.Element) -> str:
     return NET_TYPES[m.group(1)]
 
 
-def check_depth(net: ET.Element) -> None:
+def check_depth(net: ET.Element, tags: frozenset[str] | None = None) -> None:
     """Refuse a ``<structure>`` nested deeper than :data:`MAX_STRUCTURE_DEPTH` (iteratively:
-    the nesting itself must not exhaust the stack).  Only labels are walked, so a large
-    P/T net (no structures) costs one pass of ``iter`` in C."""
-    if next(net.iterfind(".//{*}structure"), None) is None:
-        return  # one pass: a P/T net has no structures
+    the nesting itself must not exhaust the stack).  Only labels are walked; *tags* (the
+    tags of the elements under *net*, :func:`element_tags`) tells at once that a P/T net has
+    no structures."""
+    if tags is None:
+        tags = element_tags(net)
+    if not any(local(t) == "structure" for t in tags):
+        return  # a P/T net has no structures
     for tag in ("place", "transition", "arc", "declaration"):
         for owner in net.iterfind(f".//{{*}}{tag}"):
             for st in owner.iterfind(".//{*}structure"):
@@ -105,8 +110,23 @@ def check_depth(net: ET.Element) -> None:
                     stack.extend((c, depth + 1) for c in el)
 
 
+def element_tags(el: ET.Element) -> frozenset[str]:
+    """The distinct tags (with their namespaces) of *el* and the elements under it: one pass,
+    after which a question such as "has the net a ``<structure>``?" costs nothing.
+
+    >>> sorted(element_tags(ET.fromstring("<net><page><place/><place/></page></net>")))
+    ['net', 'page', 'place']
+    """
+    return frozenset({e.tag for e in el.iter()})
+
+
+@lru_cache(maxsize=4096)
 def local(tag: str) -> str:
-    """The tag without its XML namespace."""
+    """The tag without its XML namespace (memoised: a document repeats a few tags many times).
+
+    >>> local("{http://www.pnml.org/version-2009/grammar/pnml}place"), local("place")
+    ('place', 'place')
+    """
     return tag.rsplit("}", 1)[-1] if "}" in tag else tag
 
 
@@ -183,6 +203,8 @@ class Document:
     arcs: list[ArcNode] = field(default_factory=list)
     declarations: list[ET.Element] = field(default_factory=list)
     nodes: dict[str, Node] = field(default_factory=dict)
+    #: the distinct tags of the elements under the net (:func:`element_tags`); None: not collected
+    tags: frozenset[str] | None = None
 
 
 def _parse_xml(text: str | bytes) -> ET.Element:
@@ -198,8 +220,23 @@ def parse_document(text: str | bytes, net_id: str | None = None) -> Document:
 
     *net_id* chooses a net when the file holds several (default: the only one).
     """
-    # Long by design: one pass over the PNML tree, element kinds in document order.
-    root = _parse_xml(text)
+    with paused_gc():  # the tree and the nodes are millions of objects for a large net (cpn.gcpause)
+        root = _parse_xml(text)
+        net = _choose_net(root, net_id)
+        nid = net.get("id")
+        if not nid:
+            raise PNMLError("<net> has no id attribute; expected <net id=\"...\" type=\"...\">")
+        kind = net_kind(net)
+        tags = element_tags(net)
+        check_depth(net, tags)
+        doc = Document(nid, kind, net.get("type"), net, name=text_of(child(net, "name")), tags=tags)  # type: ignore[arg-type]
+        refs: dict[str, tuple[str, str, ET.Element]] = {}  # id -> (kind, ref, element)
+        raw_arcs = _visit_pages(net, doc, refs)
+        _resolve_arcs(doc, refs, raw_arcs)
+    return doc
+
+
+def _choose_net(root: ET.Element, net_id: str | None) -> ET.Element:
     if local(root.tag) != "pnml":
         raise PNMLError(f"the root element is {describe(root)}, expected <pnml>")
     nets = [c for c in root if local(c.tag) == "net"]
@@ -209,23 +246,23 @@ def parse_document(text: str | bytes, net_id: str | None = None) -> Document:
         chosen = [n for n in nets if n.get("id") == net_id]
         if not chosen:
             raise PNMLError(f"no <net id=\"{net_id}\">; the file has {[n.get('id') for n in nets]}")
-        net = chosen[0]
-    elif len(nets) > 1:
+        return chosen[0]
+    if len(nets) > 1:
         raise PNMLError(
             f"the file holds {len(nets)} nets {[n.get('id') for n in nets]}; choose one with net_id="
         )
-    else:
-        net = nets[0]
-    nid = net.get("id")
-    if not nid:
-        raise PNMLError("<net> has no id attribute; expected <net id=\"...\" type=\"...\">")
-    kind = net_kind(net)
-    check_depth(net)
-    doc = Document(nid, kind, net.get("type"), net, name=text_of(child(net, "name")))  # type: ignore[arg-type]
+    return nets[0]
 
-    refs: dict[str, tuple[str, str, ET.Element]] = {}  # id -> (kind, ref, element)
+
+def _visit_pages(net: ET.Element, doc: Document, refs: dict[str, tuple[str, str, ET.Element]]) -> list[ET.Element]:
+    """Note the nodes of every page (pages nest arbitrarily deep: an explicit stack, in
+    document order) in *doc* and *refs*; the arcs, unresolved."""
     raw_arcs: list[ET.Element] = []
     seen: dict[str, ET.Element] = {}
+    nodes = doc.nodes
+    places, transitions = doc.places, doc.transitions
+    note_arc = raw_arcs.append
+    loc = local
 
     def note_id(el: ET.Element) -> str:
         i = el.get("id")
@@ -236,37 +273,47 @@ def parse_document(text: str | bytes, net_id: str | None = None) -> Document:
         seen[i] = el
         return i
 
-    def visit(top: ET.Element) -> None:
-        # pages nest arbitrarily deep: an explicit stack, in document order
-        todo = [iter(top)]
-        while todo:
-            el = next(todo[-1], None)
-            if el is None:
-                todo.pop()
-                continue
-            tag = local(el.tag)
-            if tag == "page":
+    todo = [iter(net)]
+    while todo:
+        for el in todo[-1]:
+            tag = loc(el.tag)
+            if tag == "arc" or tag == "place" or tag == "transition":
+                i = el.get("id")
+                if not i or i in seen:
+                    note_id(el)  # raises
+                seen[i] = el  # type: ignore[index]
+                if tag == "arc":
+                    note_arc(el)
+                    continue
+                name = None
+                for c in el:  # text_of(child(el, "name")), inline
+                    if loc(c.tag) == "name":
+                        name = text_of(c)
+                        break
+                node = Node(i, tag, el, name)  # type: ignore[arg-type]
+                nodes[i] = node  # type: ignore[index]
+                (places if tag == "place" else transitions).append(node)
+            elif tag == "page":
                 note_id(el)
                 todo.append(iter(el))
-            elif tag in ("place", "transition"):
-                i = note_id(el)
-                node = Node(i, tag, el, text_of(child(el, "name")))
-                doc.nodes[i] = node
-                (doc.places if tag == "place" else doc.transitions).append(node)
+                break  # into the page; the loop over this level resumes after it
             elif tag in ("referencePlace", "referenceTransition"):
                 i = note_id(el)
                 ref = el.get("ref")
                 if not ref:
                     raise PNMLError(f"{describe(el)} has no ref attribute; expected the id of a node")
                 refs[i] = ("place" if tag == "referencePlace" else "transition", ref, el)
-            elif tag == "arc":
-                note_id(el)
-                raw_arcs.append(el)
             elif tag == "declaration":
                 doc.declarations.append(el)
             # name, graphics, toolspecific and unknown labels are ignored
+        else:
+            todo.pop()
+    return raw_arcs
 
-    visit(net)
+
+def _resolve_arcs(doc: Document, refs: dict[str, tuple[str, str, ET.Element]], raw_arcs: list[ET.Element]) -> None:
+    """Append the arcs to *doc*, their ends resolved through reference nodes and checked."""
+    nodes = doc.nodes
 
     def resolve(i: str, where: ET.Element) -> Node:
         path = [i]
@@ -274,29 +321,36 @@ def parse_document(text: str | bytes, net_id: str | None = None) -> Document:
             kind, ref, el = refs[i]
             if ref in path:
                 raise PNMLError(f"{describe(el)}: reference cycle {' -> '.join(path + [ref])}")
-            if ref in doc.nodes and doc.nodes[ref].kind != kind:
-                raise PNMLError(f"{describe(el)} refers to {ref!r}, which is a {doc.nodes[ref].kind}, expected a {kind}")
-            if ref not in doc.nodes and ref not in refs:
+            if ref in nodes and nodes[ref].kind != kind:
+                raise PNMLError(f"{describe(el)} refers to {ref!r}, which is a {nodes[ref].kind}, expected a {kind}")
+            if ref not in nodes and ref not in refs:
                 raise PNMLError(f"{describe(el)} refers to {ref!r}, which is no {kind} of the net")
             path.append(ref)
             i = ref
-        if i not in doc.nodes:
+        if i not in nodes:
             raise PNMLError(f"{describe(where)} refers to {i!r}, which is no place or transition of the net")
-        return doc.nodes[i]
+        return nodes[i]
 
+    get = nodes.get
+    out = doc.arcs.append
     for el in raw_arcs:
-        for attr in ("source", "target"):
-            if not el.get(attr):
-                raise PNMLError(f"{describe(el)} has no {attr} attribute")
-        s = resolve(el.get("source"), el)  # type: ignore[arg-type]
-        t = resolve(el.get("target"), el)  # type: ignore[arg-type]
+        src = el.get("source")
+        tgt = el.get("target")
+        if not src or not tgt:
+            raise PNMLError(f"{describe(el)} has no {'source' if not src else 'target'} attribute")
+        # a node that is not a reference (the common case) is looked up at once
+        s = get(src) if src not in refs else None
+        if s is None:
+            s = resolve(src, el)
+        t = get(tgt) if tgt not in refs else None
+        if t is None:
+            t = resolve(tgt, el)
         if s.kind == t.kind:
             raise PNMLError(
                 f"{describe(el)} connects {s.kind} {s.id!r} to {t.kind} {t.id!r}; "
                 "an arc must connect a place and a transition"
             )
-        doc.arcs.append(ArcNode(el.get("id"), s.id, t.id, el))  # type: ignore[arg-type]
-    return doc
+        out(ArcNode(el.get("id"), s.id, t.id, el))  # type: ignore[arg-type]
 
 
 def node_names(nodes: list[Node]) -> dict[str, str]:
@@ -311,18 +365,16 @@ def node_names(nodes: list[Node]) -> dict[str, str]:
     def clean(s: str) -> str:
         return s.replace("'", "_").strip()
 
+    names = [clean(n.name) if n.name else "" for n in nodes]
+    ids = [clean(n.id) for n in nodes]
     count: dict[str, int] = {}
-    for n in nodes:
-        if n.name and clean(n.name):
-            count[clean(n.name)] = count.get(clean(n.name), 0) + 1
-    ids = {clean(n.id) for n in nodes}
+    for nm in names:
+        if nm:
+            count[nm] = count.get(nm, 0) + 1
+    id_set = set(ids)
     out: dict[str, str] = {}
-    for n in nodes:
-        nm = clean(n.name) if n.name else ""
-        if nm and count[nm] == 1 and (nm == clean(n.id) or nm not in ids):
-            out[n.id] = nm
-        else:
-            out[n.id] = clean(n.id)
+    for n, nm, i in zip(nodes, names, ids):
+        out[n.id] = nm if nm and count[nm] == 1 and (nm == i or nm not in id_set) else i
     return out
 
 

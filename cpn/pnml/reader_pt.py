@@ -20,6 +20,7 @@ from __future__ import annotations
 import xml.etree.ElementTree as ET
 
 from ..colours import UNIT
+from ..gcpause import paused_gc
 from ..inscriptions import Const, Copies
 from ..module import Module
 from ..multiset import MultiSet
@@ -48,10 +49,13 @@ def natural(owner: ET.Element, label: str, default: int, positive: bool) -> int:
 
 #: labels of high-level nets; in a net typed ptnet they mean the type URI is wrong
 _HIGH_LEVEL = {"place": ("type", "hlinitialMarking"), "arc": ("hlinscription",), "transition": ("condition",)}
+_LABELS = frozenset(label for labels in _HIGH_LEVEL.values() for label in labels)
 
 
 def _refuse_high_level(doc: Document) -> None:
     """A ``ptnet`` with high-level labels is not read as a P/T net with those labels ignored."""
+    if doc.tags is not None and not doc.declarations and not any(local(t) in _LABELS for t in doc.tags):
+        return  # no element has a high-level label's tag (one look at the document's distinct tags)
     found = [(el, local(c.tag)) for el in doc.element.iter() if local(el.tag) in _HIGH_LEVEL
              for c in el if local(c.tag) in _HIGH_LEVEL[local(el.tag)]]
     if doc.declarations:
@@ -67,23 +71,30 @@ def _refuse_high_level(doc: Document) -> None:
 
 def build_pt_module(doc: Document) -> Module:
     """The module of a P/T net document."""
-    _refuse_high_level(doc)
-    top = Module(module_name(doc))
-    pnames = node_names(doc.places)
-    tnames = node_names(doc.transitions)
-    places = {}
-    for node in doc.places:
-        n = natural(node.element, "initialMarking", 0, positive=False)
-        places[node.id] = top.place(pnames[node.id], UNIT, init=MultiSet({(): n}))
-    transitions = {node.id: top.transition(tnames[node.id]) for node in doc.transitions}
-    weights: dict[int, object] = {}  # one inscription object per weight: double arcs are recognised
-    for arc in doc.arcs:
-        w = natural(arc.element, "inscription", 1, positive=True)
-        ins = weights.setdefault(w, Const(()) if w == 1 else Copies(w, Const(())))
-        if arc.source in places:
-            top.arc(places[arc.source], transitions[arc.target], ins)
-        else:
-            top.arc(transitions[arc.source], places[arc.target], ins)
+    with paused_gc():  # a large net is millions of objects (cpn.gcpause)
+        _refuse_high_level(doc)
+        top = Module(module_name(doc))
+        pnames = node_names(doc.places)
+        tnames = node_names(doc.transitions)
+        places = {}
+        for node in doc.places:
+            el = node.element
+            n = natural(el, "initialMarking", 0, positive=False) if len(el) else 0
+            places[node.id] = top.place(pnames[node.id], UNIT, init=MultiSet({(): n}))
+        transitions = {node.id: top.transition(tnames[node.id]) for node in doc.transitions}
+        weights: dict[int, object] = {1: Const(())}  # one inscription object per weight: double arcs are recognised
+        arcs = []
+        for arc in doc.arcs:
+            el = arc.element
+            w = natural(el, "inscription", 1, positive=True) if len(el) else 1  # no child: no <inscription>
+            ins = weights.get(w)
+            if ins is None:
+                ins = weights[w] = Copies(w, Const(()))
+            if arc.source in places:
+                arcs.append((places[arc.source], transitions[arc.target], ins))
+            else:
+                arcs.append((transitions[arc.source], places[arc.target], ins))
+        top.add_arcs(arcs)
     return top
 
 
