@@ -223,6 +223,11 @@ class Module:
         ``variables``: declarations of variables used only by parameter name.
         """
         self._check_name(name, "transition")
+        if (guard is None and code is None and outputs == () and variables == () and type(delay) is int
+                and delay == 0 and type(priority) is int):
+            tr = Transition(self, name, (), None, (), delay, priority, ())  # nothing to check: the common case
+            self._transitions[name] = tr
+            return tr
         where = f"transition {self.name}'{name}"
         if guard is None:
             guards: tuple = ()

@@ -338,13 +338,9 @@ def _resolve_arcs(doc: Document, refs: dict[str, tuple[str, str, ET.Element]], r
         tgt = el.get("target")
         if not src or not tgt:
             raise PNMLError(f"{describe(el)} has no {'source' if not src else 'target'} attribute")
-        # a node that is not a reference (the common case) is looked up at once
-        s = get(src) if src not in refs else None
-        if s is None:
-            s = resolve(src, el)
-        t = get(tgt) if tgt not in refs else None
-        if t is None:
-            t = resolve(tgt, el)
+        # a place or transition (not a reference: ids are unique) is looked up at once
+        s = get(src) or resolve(src, el)
+        t = get(tgt) or resolve(tgt, el)
         if s.kind == t.kind:
             raise PNMLError(
                 f"{describe(el)} connects {s.kind} {s.id!r} to {t.kind} {t.id!r}; "
@@ -362,11 +358,8 @@ def node_names(nodes: list[Node]) -> dict[str, str]:
     >>> node_names([Node("p1", "place", e, "A"), Node("p2", "place", e, "A"), Node("p3", "place", e, "B")])
     {'p1': 'p1', 'p2': 'p2', 'p3': 'B'}
     """
-    def clean(s: str) -> str:
-        return s.replace("'", "_").strip()
-
-    names = [clean(n.name) if n.name else "" for n in nodes]
-    ids = [clean(n.id) for n in nodes]
+    names = [n.name.replace("'", "_").strip() if n.name else "" for n in nodes]  # quotes made _, blanks stripped
+    ids = [n.id.replace("'", "_").strip() for n in nodes]
     count: dict[str, int] = {}
     for nm in names:
         if nm:
