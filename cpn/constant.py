@@ -187,7 +187,6 @@ def constant_transition(ft: FlatTransition, places: list[FlatPlace], timed_net: 
     """The data of *ft* when it is a constant transition (see the module docstring), else None.
 
     A net passes one *memo* for all its transitions."""
-    # Long by design: run once per transition of a net that may have 100,000s; the arcs are sorted by place and summed in one loop, the common case of one arc per place inline.
     tr = ft.decl
     if timed_net or tr.guard or tr.code is not None or tr.outputs or callable(tr.delay) or tr.delay:
         return None
@@ -196,7 +195,8 @@ def constant_transition(ft: FlatTransition, places: list[FlatPlace], timed_net: 
     known = memo.terms
     # place -> [(is input, term, inscription)], in arc order; and the nonzero output terms, in arc order
     by_place: dict[int, list] = {}
-    out_terms: list = []
+    unit = memo.unit_places(places) if check_colours else None
+    unchecked = False  # an output token not known to be in its place's colour set
     # the places with a nonzero input (output) term, in the order of the first such arc: the
     # frozensets below are made from dicts of them, so they iterate in the same order as ever
     ins: dict[int, None] = {}
@@ -222,9 +222,10 @@ def constant_transition(ft: FlatTransition, places: list[FlatPlace], timed_net: 
                 ins[p] = None
             else:
                 outs[p] = None
-                out_terms.append((p, term))
-    if check_colours and out_terms:
-        _check_outputs(ft, places, out_terms, memo)
+                if unit is not None and not (p in unit and type(term[0]) is tuple and not term[0]):
+                    unchecked = True
+    if unchecked:
+        _check_outputs(ft, places, memo)
     demands = []
     updates = []
     for p in sorted(by_place):
@@ -257,16 +258,12 @@ def constant_transition(ft: FlatTransition, places: list[FlatPlace], timed_net: 
                               frozenset(outs), frozenset([u[0] for u in updates]))
 
 
-def _check_outputs(ft: FlatTransition, places: list[FlatPlace], out_terms: list, memo: ConstantMemo) -> None:
+def _check_outputs(ft: FlatTransition, places: list[FlatPlace], memo: ConstantMemo) -> None:
     """Check the tokens the output arcs of *ft* produce against their places' colour sets;
-    ``()`` is checked once per colour set (a P/T net's every arc)."""
+    ``()`` is checked once per colour set (a P/T net's every arc), and the places found to
+    hold it are noted in *memo* (``memo.unit_places``)."""
     unit = memo.unit_places(places)
-    for p, term in out_terms:
-        v = term[0]
-        if p not in unit or type(v) is not tuple or v:
-            break
-    else:
-        return  # every token is () on a place whose colour set was found to hold it
+    out_terms = [(a.place, t) for a in ft.arcs if a.kind == "out" and (t := memo.term(a.inscription))[1]]
     checked = memo.checked
     outs: dict[int, list] = {}  # per place in the order of its first arc, then in arc order
     for p, term in out_terms:

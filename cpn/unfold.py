@@ -62,6 +62,7 @@ MAX_SLOTS = 1 << 22
 MAX_TRANSITIONS = 1 << 20
 
 _BIG = 1 << 62  # a count no demand reaches: the saturated marking's
+_tnew = tuple.__new__
 
 
 class NotUnfoldable(CPNError):
@@ -212,11 +213,11 @@ def _add(acc: dict, term: Any, k: int, binding: dict) -> None:
         acc[r] = acc.get(r, 0) + k
 
 
-def _constant_rows(const: Any, index: list[dict], place_lo: list[int]) -> tuple[list, list] | None:
+def _constant_rows(const: Any, index: list[dict], place_lo: list[int]) -> tuple[list, list, list, list] | None:
     """The demand and the effect of a constant transition (:mod:`cpn.constant`: no variables,
-    guard, inhibitor or reset arcs; its one binding is the empty one) as ``(slot, count)``
-    lists sorted by slot, as the general path of :func:`unfold` makes them from its arcs:
-    the same sums per slot, zero effects left out.  None when a token has no slot or a count
+    guard, inhibitor or reset arcs; its one binding is the empty one): its demanded slots and
+    counts, and its changed slots and changes, sorted by slot, as the general path of
+    :func:`unfold` makes them from its arcs: the same sums per slot, zero effects left out.  None when a token has no slot or a count
     reaches 2**62: the general path then fails with the reason.  The produced tokens need
     no colour check here: the net checked them when it was built (``check_colours``, which
     :func:`unfold` requires).
@@ -228,37 +229,61 @@ def _constant_rows(const: Any, index: list[dict], place_lo: list[int]) -> tuple[
     >>> _ = m.arc(a, t, cpn.Copies(2, cpn.Const(()))); _ = m.arc(t, b); _ = m.both(b, t)
     >>> net = cpn.Net(m)
     >>> _constant_rows(net._compiled[0].constant, [{(): 0}, {(): 0}], [0, 1, 2])
-    ([(0, 2), (1, 1)], [(0, -2), (1, 1)])
+    ([0, 1], [2, 1], [0, 1], [-2, 1])
     """
-    pre: dict[int, int] = {}
-    for p, dem in const.demands:
+    pre_slot: list[int] = []
+    pre_count: list[int] = []
+    for p, dem in const.demands:  # by place, so by slot
         at = index[p]
         lo = place_lo[p]
+        if len(dem) == 1:
+            v, k = dem[0]
+            j = at.get(v)
+            if j is None or k >= _BIG:
+                return None
+            pre_slot.append(lo + j)
+            pre_count.append(k)
+            continue
+        row = []
         for v, k in dem:
             j = at.get(v)
             if j is None or k >= _BIG:
                 return None
-            pre[lo + j] = k
-    delta = {s: -n for s, n in pre.items()}
-    for p, _, gives in const.updates:
+            row.append((lo + j, k))
+        for s, k in sorted(row):
+            pre_slot.append(s)
+            pre_count.append(k)
+    # the effect: place by place, the written ones (a pure read changes nothing, and its tokens were
+    # found slots above)
+    eff_slot: list[int] = []
+    eff_delta: list[int] = []
+    for p, takes, gives in const.updates:
         at = index[p]
         lo = place_lo[p]
+        if len(takes) + len(gives) == 1:
+            v, k, _ = takes[0] if takes else gives[0]
+            j = at.get(v)
+            if j is None or k >= _BIG:
+                return None
+            eff_slot.append(lo + j)
+            eff_delta.append(-k if takes else k)
+            continue
+        change: dict[int, int] = {}
+        for v, k, _ in takes:
+            change[at[v]] = change.get(at[v], 0) - k  # at[v]: taken, so found a slot above
         for v, k, _ in gives:
             j = at.get(v)
             if j is None:
                 return None
-            s = lo + j
-            delta[s] = delta.get(s, 0) + k
-    if not const.inputs.isdisjoint(const.outputs):
-        demand_of = dict(const.demands)
-        for p in (const.inputs & const.outputs) - const.writes:  # pure reads: what is taken is put back
-            at = index[p]
-            lo = place_lo[p]
-            for v, k in demand_of[p]:
-                delta[lo + at[v]] += k
-    if delta and (max(delta.values()) >= _BIG or min(delta.values()) <= -_BIG):
-        return None
-    return sorted(pre.items()), [(s, n) for s, n in sorted(delta.items()) if n]
+            change[j] = change.get(j, 0) + k
+        for j in sorted(change):
+            n = change[j]
+            if n >= _BIG or -n >= _BIG:
+                return None
+            if n:
+                eff_slot.append(lo + j)
+                eff_delta.append(n)
+    return pre_slot, pre_count, eff_slot, eff_delta
 
 
 def unfold(net: Any, max_slots: int = MAX_SLOTS, max_transitions: int = MAX_TRANSITIONS) -> Unfolding:
@@ -324,15 +349,13 @@ def _unfold(net: Any, max_slots: int, max_transitions: int) -> Unfolding:
                 if len(labels) + 1 > max_transitions:
                     raise _fail(net, f"it has more than {max_transitions} binding elements (transition {t.name} "
                                      f"alone has at least 1)")
-                labels.append(BindingElement(t, ()))
+                labels.append(_tnew(BindingElement, (t, ())))  # BindingElement(t, ()), without its __new__
                 groups.append(g)
-                for s_, n_ in rows[0]:
-                    pre_slot.append(s_)
-                    pre_count.append(n_)
+                pre_slot += rows[0]
+                pre_count += rows[1]
                 pre_ptr.append(len(pre_slot))
-                for s_, n_ in rows[1]:
-                    eff_slot.append(s_)
-                    eff_delta.append(n_)
+                eff_slot += rows[2]
+                eff_delta += rows[3]
                 eff_ptr.append(len(eff_slot))
                 inh_ptr.append(len(inh_lo))
                 rst_ptr.append(len(rst_lo))

@@ -411,3 +411,15 @@ def test_malformed_pt_files_fail_as_they_always_did(body, message):
 def test_a_declaration_in_a_pt_net_is_refused():
     with pytest.raises(PNMLError, match=re.escape(f'<net id="n"> has <declaration>, {HL}')):
         pnml.loads(doc('<place id="a"/>', extra="<declaration/>"))
+
+
+def test_the_first_output_token_outside_its_colour_set_is_named():
+    """Output places are checked in the order of their first arcs (B before A here), as ever."""
+    C = cpn.colours.index("C", 1, 3)
+    m = cpn.Module("M")
+    a, b, u = m.place("A", C, init=[1]), m.place("B", C), m.place("U", UNIT)
+    t = m.transition("T")
+    m.add_arcs([(a, t, Const(1)), (t, u, Const(())), (t, b, Const(2)), (t, b, Copies(2, Const(9))), (t, a, Const(7))])
+    with pytest.raises(cpn.errors.ColourError, match=re.escape(
+            "transition M'T 1, output arc to place M'B 1: 9 is not in colour set C (index c(1)..c(3))")):
+        cpn.Net(m)
