@@ -38,8 +38,6 @@ Phil'Sticks 1: 1`ph(3)
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
-from itertools import compress
-from operator import attrgetter
 from typing import Any
 
 from .binding_plan import BindingPlan
@@ -144,7 +142,7 @@ class Net:
         for c in compiled:
             groups.setdefault(c.priority, []).append(c.index)
         self._groups = [(prio, tuple(idx)) for prio, idx in sorted(groups.items())]
-        self._filters = [_witness_filter(compiled, idx, len(flat.places)) for _, idx in self._groups]
+        self._filters = [_witness_filter(compiled, idx) for _, idx in self._groups]
         self._single_priority = len(self._groups) <= 1
         self._writes = tuple(tuple(sorted(t.writes)) for t in self.transitions)
         self._timed_flags = tuple(p.colour_set.timed for p in self.places)
@@ -504,16 +502,15 @@ def _var_cs(ft: Any, name: str, globals_: dict) -> Any:
 _FILTER_MIN = 64
 
 
-def _witness_filter(compiled: Any, group: tuple[int, ...], num_places: int) -> tuple[tuple, tuple] | None:
-    """For a large priority group: ``(always, per_place)``.
+def _witness_filter(compiled: Any, group: tuple[int, ...]) -> tuple[tuple, tuple] | None:
+    """For a large priority group: ``(always, ((place, transitions), ...))``.
 
     Each transition instance with an input place that must not be empty for
     it to be enabled (its generated code returns at once when it is: a place
     of the plan's ``nonempty``) is listed under the first such place, its
-    *witness* (``per_place[p]``: the transitions of witness *p*, one entry per
-    place of the net); the others (``always``) are always tried.  In a marking,
-    only the listed transitions of the non-empty places need to be tried: the
-    others yield nothing.  None for a small group (trying them all is as fast)."""
+    *witness*; the others are always tried.  In a marking, only the listed
+    transitions of the non-empty places need to be tried: the others yield
+    nothing.  None for a small group (trying them all is as fast)."""
     if len(group) < _FILTER_MIN:
         return None
     always: list[int] = []
@@ -528,20 +525,18 @@ def _witness_filter(compiled: Any, group: tuple[int, ...], num_places: int) -> t
             always.append(i)
         else:
             by_place.setdefault(witness, []).append(i)
-    return tuple(always), tuple(tuple(by_place.get(p, ())) for p in range(num_places))
-
-
-_counts_of = attrgetter("_d")  # a multiset's dict of counts: empty (false) for an empty place
+    return tuple(always), tuple((p, tuple(ts)) for p, ts in sorted(by_place.items()))
 
 
 def _candidates(fil: tuple | None, group: tuple[int, ...], marking: tuple) -> Any:
     """The transition instances of *group* that may be enabled in *marking*, in index order."""
     if fil is None:
         return group
-    always, per_place = fil
+    always, by_place = fil
     out = list(always)
-    for ts in compress(per_place, map(_counts_of, marking)):  # the non-empty places' (in C)
-        out.extend(ts)
+    for p, ts in by_place:
+        if marking[p]._d:
+            out.extend(ts)
     out.sort()
     return out
 
