@@ -31,6 +31,7 @@ generated source in :attr:`CompiledTransition.source`, for the curious.
 from __future__ import annotations
 
 from collections.abc import Callable
+from functools import partial
 from typing import Any
 
 from .binding_plan import BindingPlan, binding_plan
@@ -129,10 +130,8 @@ def compile_transition(
     if timed_net is None:
         timed_net = any(p.colour_set.timed for p in flat.places)
     tn: bool = timed_net
-
-    def make_plan() -> BindingPlan:
-        return binding_plan(flat, ft, globals_, check_colours, tn)
-
+    # a partial, not a closure: one object per transition instead of a function and its five cells
+    make_plan = partial(binding_plan, flat, ft, globals_, check_colours, tn)
     const = constant_transition(ft, flat.places, tn, check_colours, memo)
     if const is not None:
         return CompiledTransition(ft.index, ft.name, ft.decl.priority, (), const.reads, const.writes, const.inputs,

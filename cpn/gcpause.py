@@ -7,12 +7,12 @@ every so often rescans everything that survived, would traverse them again
 and again (a third to a half of a 92,000-transition P/T net's load time).
 Inside :func:`paused_gc` it does not run: reference counting still frees what
 is dropped, and the collector resumes on leaving (unless it was already off,
-which it then stays).  On leaving, every object the collector tracks moves to
-its oldest generation (``gc.freeze()`` then ``gc.unfreeze()``: two list
-splices), so the next young collection does not traverse the new net once
-more; cycles among them are found by the next full collection, as they
-would be anyway.  :mod:`analysis.explore.bfs` does the same while it
-explores.
+which it then stays); :mod:`analysis.explore.bfs` does the same while it
+explores.  The next young collection traverses the new objects once, as it
+would have.  (Moving them straight to the oldest generation instead, with
+``gc.freeze()`` then ``gc.unfreeze()``, would save that pass but hide them
+from the count that triggers full collections: a program that loads and
+drops many nets would keep their garbage cycles.)
 
 >>> import gc
 >>> was = gc.isenabled()
@@ -41,7 +41,4 @@ def paused_gc() -> Iterator[None]:
         yield
     finally:
         if was:
-            if not gc.get_freeze_count():  # (a program that froze objects itself keeps them frozen)
-                gc.freeze()  # what was made inside moves to the oldest generation at once,
-                gc.unfreeze()  # not rescanned by the next young collection
             gc.enable()

@@ -327,14 +327,6 @@ def test_paused_gc_leaves_the_collector_as_it_found_it():
             pass
         assert not gc.isenabled()
         gc.enable()
-        frozen = [[] for _ in range(3)]
-        gc.freeze()
-        count = gc.get_freeze_count()
-        with paused_gc():
-            pass
-        assert gc.get_freeze_count() == count > 0  # a program's own frozen objects stay frozen
-        gc.unfreeze()
-        del frozen
     finally:
         gc.enable() if was else gc.disable()
 
