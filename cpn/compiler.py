@@ -57,6 +57,7 @@ class CompiledTransition:
     """
 
     _LAZY = frozenset(("enum", "apply", "succ", "explore", "prefix", "namespace", "source"))
+    _CONSTANT = frozenset(("enum", "apply", "succ", "explore"))
 
     def __init__(self, index: int, name: str, priority: int, variables: tuple[str, ...],
                  reads: frozenset[int], writes: frozenset[int], inputs: frozenset[int],
@@ -74,12 +75,7 @@ class CompiledTransition:
         self._check_colours = check_colours
         self._instance: Any = None
         self.memo_places = memo_places  # places explore() takes a memo dict for (X[p])
-        self.constant = constant
-        if constant is not None:
-            self.enum = constant.enum
-            self.apply = constant.apply
-            self.succ = constant.succ
-            self.explore = constant.explore
+        self.constant = constant  # its enum, apply, succ and explore are bound on first use (__getattr__)
 
     def bind_instance(self, ti: Any) -> None:
         """The transition instance the fused generators put in their binding elements."""
@@ -94,6 +90,10 @@ class CompiledTransition:
         if name == "plan":
             self.plan = self._make_plan()
             return self.plan
+        if name in CompiledTransition._CONSTANT and self.constant is not None:
+            fn = getattr(self.constant, name)  # the shared functions of cpn.constant, bound to its data
+            setattr(self, name, fn)
+            return fn
         if name in CompiledTransition._LAZY:
             ns, source = generate(self.plan, self._check_colours)
             ns["_T"] = self._instance

@@ -157,11 +157,14 @@ class ConstantMemo:
     ``(value, count, token hash)`` (None: not constant), and the colour sets (and the places
     of the net's place list) found to hold ``()``."""
 
-    __slots__ = ("terms", "checked", "_unit_places", "_places")
+    __slots__ = ("terms", "checked", "singles", "_unit_places", "_places")
 
     def __init__(self) -> None:
         self.terms: dict[int, tuple[Any, tuple | None]] = {}   # id -> (the object, kept alive; its term)
         self.checked: set[tuple[int, Any]] = set()   # (id of a colour set, ()) found in it
+        #: id of a term -> (its demand ``((value, count),)``, its takes or gives ``(term,)``): shared
+        #: by the places with one arc (a P/T net's), not made again for each
+        self.singles: dict[int, tuple[tuple, tuple]] = {}
         self._unit_places: set[int] = set()
         self._places: Any = None
 
@@ -228,16 +231,20 @@ def constant_transition(ft: FlatTransition, places: list[FlatPlace], timed_net: 
         _check_outputs(ft, places, memo)
     demands = []
     updates = []
+    singles = memo.singles
     for p in sorted(by_place):
         at = by_place[p]
         if len(at) == 1:  # one arc on the place: P/T nets but for double arcs
             is_in, term, _ = at[0]
             if term[1]:
+                one = singles.get(id(term))
+                if one is None:  # (it holds the term: the id stays its own)
+                    one = singles[id(term)] = (((term[0], term[1]),), (term,))
                 if is_in:
-                    demands.append((p, ((term[0], term[1]),)))
-                    updates.append((p, (term,), ()))
+                    demands.append((p, one[0]))
+                    updates.append((p, one[1], ()))
                 else:
-                    updates.append((p, (), (term,)))
+                    updates.append((p, (), one[1]))
             continue
         takes = tuple([t for i, t, _ in at if i and t[1]])
         gives = tuple([t for i, t, _ in at if not i and t[1]])
