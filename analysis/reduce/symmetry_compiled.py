@@ -83,6 +83,7 @@ def compiled_quotient(net: Any, sym: Any, maps: np.ndarray, unfolding: Any, cls:
     compiled kernel, as an instance of *cls* (a :class:`analysis.StateSpace`
     whose paths are lifted), and the figures of
     :meth:`SymmetrySystem.figures` (full node, arc and dead-marking counts)."""
+    from ..explore.compiled import explored
     from ..explore.compiled.explore import CompiledExplorer
 
     t0 = _time.perf_counter()
@@ -90,27 +91,16 @@ def compiled_quotient(net: Any, sym: Any, maps: np.ndarray, unfolding: Any, cls:
     ex.symmetric(maps)
     stop_reason = ex.run(max_nodes=max_nodes, max_arcs=max_arcs, max_seconds=max_seconds, progress=progress)
     orbits = ex.orbit_sizes()
-    peak = ex.nbytes()
-    store, arcs, out_start, parent_arc = ex.result()
-    memory = ex.nbytes()
-    status = "Full" if stop_reason is None else "Partial"
-    if len(store) == 0:
-        out_start, parent_arc = np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64)
-    ss = cls(net, store, arcs, out_start, parent_arc, status, stop_reason, _time.perf_counter() - t0, False)
-    ss.backend = "compiled"
-    ss.backend_info = {"slots": unfolding.num_slots, "binding elements": unfolding.num_transitions,
-                       "words per state": ex.layout.nwords, "widenings": ex.widenings,
-                       "bytes for nodes": memory["nodes"], "bytes for arcs": memory["arcs"],
-                       "peak bytes": peak["nodes"] + peak["arcs"], "group elements": int(len(maps))}
+    ss = explored(net, ex, stop_reason, t0, cls)
+    ss.backend_info["group elements"] = int(len(maps))
     ss.symmetry = sym
     n = ss.num_nodes
     degree = np.zeros(n + 1, dtype=np.int64)
-    k = min(n, len(out_start) - 2)
-    if k > 0:
-        degree[1:k + 1] = np.diff(np.asarray(out_start[1:k + 2], dtype=np.int64))
+    if n:
+        degree[1:] = np.diff(np.asarray(ss.arc_starts(), dtype=np.int64)[1:n + 2])
     dead = ss.dead_markings()
     figures: dict[str, Any] = {"full nodes": int(orbits[1:].sum()), "full arcs": int((orbits * degree).sum()),
                                "full dead markings": int(orbits[dead].sum()) if len(dead) else 0}
-    if status != "Full":
+    if ss.status != "Full":
         figures["note"] = "a Partial quotient: the full counts are those of the orbits found"
     return ss, figures

@@ -57,6 +57,13 @@ def compiled_state_space(net: Any, unfolding: Any = None, *, max_nodes: int | No
     u = unfolding if unfolding is not None else unfold(net)
     ex = CompiledExplorer(u)
     stop_reason = ex.run(max_nodes=max_nodes, max_arcs=max_arcs, max_seconds=max_seconds, progress=progress)
+    return explored(net, ex, stop_reason, t0, StateSpace)
+
+
+def explored(net: Any, ex: Any, stop_reason: str | None, t0: float, cls: Any) -> Any:
+    """The state space (an instance of *cls*, a :class:`analysis.StateSpace`) of a
+    finished :class:`~.explore.CompiledExplorer` run begun at ``perf_counter()``
+    *t0*, with its backend's statistics (``backend_info``)."""
     peak = ex.nbytes()  # with the buffers' room to grow
     store, arcs, out_start, parent_arc = ex.result()
     memory = ex.nbytes()  # trimmed to what was found: rows, table, per-node and per-arc arrays
@@ -65,8 +72,9 @@ def compiled_state_space(net: Any, unfolding: Any = None, *, max_nodes: int | No
         import numpy as np
 
         out_start, parent_arc = np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64)
-    ss = StateSpace(net, store, arcs, out_start, parent_arc, status, stop_reason, _time.perf_counter() - t0, False)
+    ss = cls(net, store, arcs, out_start, parent_arc, status, stop_reason, _time.perf_counter() - t0, False)
     ss.backend = "compiled"
+    u = ex.u
     ss.backend_info = {"slots": u.num_slots, "binding elements": u.num_transitions,
                        "words per state": ex.layout.nwords, "widenings": ex.widenings,
                        "bytes for nodes": memory["nodes"], "bytes for arcs": memory["arcs"],
