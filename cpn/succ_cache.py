@@ -45,35 +45,42 @@ class SuccessorCache:
     its input places' ids, or straight from the generated code.
     """
 
-    __slots__ = ("store", "memos", "fns", "_direct", "_meta", "_tables", "_stats", "_adds", "_deltas",
+    __slots__ = ("store", "memos", "fns", "_net", "_direct", "_meta", "_tables", "_stats", "_adds", "_deltas",
                  "_delta_list", "_compiled")
 
     def __init__(self, net: Any, store: Any) -> None:
+        n = len(net.transitions)
         self.store = store
-        # per transition: the memo dicts its generated explore() keeps per place (X)
-        self.memos = [{p: {} for p in c.memo_places} for c in net._compiled]
-        # the generated code of a transition is compiled only when first asked for (see _direct_fn)
+        self._net = net
+        # per transition, made on its first use (a net of 92k transitions uses few per state):
+        # the memo dicts its generated explore() keeps per place (X), its compiled code (see
+        # _direct_fn), and what its cache keys on (see _meta_of)
+        self.memos: list = [None] * n
         self._compiled = net._compiled
-        self._direct: list = [None] * len(net.transitions)
-        self.fns: list = [None] * len(net.transitions)
-        self._meta: list = [None] * len(net.transitions)
-        self._tables: list[dict] = [{} for _ in net.transitions]
-        self._stats = [[0, 0] for _ in net.transitions]  # hits, look-ups
+        self._direct: list = [None] * n
+        self._meta: list = [None] * n
+        self.fns: list = [partial(self._cached, i) for i in range(n)]
+        self._tables: list[dict] = [{} for _ in range(n)]
+        self._stats = [[0, 0] for _ in range(n)]  # hits, look-ups
         self._adds: dict[tuple, int] = {}                      # (place, old id, delta id) -> new id
         self._deltas: list[dict] = [{} for _ in net.places]    # per place: delta -> delta id
         self._delta_list: list[list] = [[] for _ in net.places]  # per place: delta id -> delta
-        for t in net.transitions:
-            ins = tuple(sorted(t.reads))
-            resets = {a.place for a in net._flat.transitions[t.index].arcs if a.kind == "reset"}
-            writes = set(t.writes)
-            absolute = tuple(sorted((writes & set(ins)) | resets))
-            added = tuple(sorted(writes - set(absolute)))  # places it only outputs to
-            get = itemgetter(*ins) if ins else (lambda key: ())
-            self._meta[t.index] = (get, absolute, added)
-            self.fns[t.index] = partial(self._cached, t.index)
+
+    def _meta_of(self, i: int) -> tuple:
+        """``(input ids getter, places given absolutely, places only added to)`` of transition *i*."""
+        net = self._net
+        t = net.transitions[i]
+        ins = tuple(sorted(t.reads))
+        resets = {a.place for a in net._flat.transitions[i].arcs if a.kind == "reset"}
+        writes = set(t.writes)
+        absolute = tuple(sorted((writes & set(ins)) | resets))
+        added = tuple(sorted(writes - set(absolute)))  # places it only outputs to
+        get = itemgetter(*ins) if ins else (lambda key: ())
+        meta = self._meta[i] = (get, absolute, added)
+        return meta
 
     def _cached(self, i: int, marking: tuple, key: tuple) -> list:
-        get, absolute, added = self._meta[i]
+        get, absolute, added = self._meta[i] or self._meta_of(i)
         k = get(key)
         table = self._tables[i]
         entry = table.get(k)
@@ -119,7 +126,8 @@ class SuccessorCache:
         """Transition instance *i*'s generated ``explore`` with this store's interners and its memos."""
         fn = self._direct[i]
         if fn is None:
-            fn = self._direct[i] = partial(self._compiled[i].explore, self.store.interners, self.memos[i])
+            memos = self.memos[i] = {p: {} for p in self._compiled[i].memo_places}
+            fn = self._direct[i] = partial(self._compiled[i].explore, self.store.interners, memos)
         return fn
 
     def _record(self, out: list, marking: tuple, key: tuple, absolute: tuple, added: tuple) -> list:
