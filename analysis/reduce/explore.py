@@ -358,14 +358,9 @@ def _compiled_symmetry(net: Any, sym: Any, **options: Any) -> tuple[str | None, 
     why = why_not(net, **options)
     if why is not None:
         return why, None, None
-    from cpn.unfold import NotUnfoldable, unfold
-
     from .symmetry_compiled import MAX_ORDER, slot_maps
 
-    try:
-        u = unfold(net)
-    except NotUnfoldable as e:  # pragma: no cover - SymmetrySystem unfolded it already
-        return str(e), None, None
+    u = sym.unfolding  # made and checked by SymmetrySystem
     maps = slot_maps(sym, u)
     if maps is None:
         return (f"its symmetry group has {sym.order} elements, more than the {MAX_ORDER} the compiled kernel "

@@ -193,6 +193,7 @@ class SymmetrySystem:
         except NotUnfoldable as e:
             raise ReductionError(f"symmetry reduction checks that net {net.name} is symmetric on its unfolding, "
                                  f"and it cannot be unfolded: {e}") from None
+        self.unfolding = u  # the compiled quotient explores it (analysis.reduce.symmetry_compiled)
         cands, declared = _candidates(net, colour_sets)
         self.rejected: dict[str, str] = {}
         groups: list[_Group] = []

@@ -77,6 +77,7 @@ class CompiledExplorer:
         self.out_cache = np.zeros((0, self.layout.nwords + 1), dtype=np.uint64)
         # symmetry (see :meth:`symmetric`): none by default
         self.sym_map = np.zeros((0, max(1, unfolding.num_slots)), dtype=np.int64)
+        self.sym_order = 1
         self.sym_orbit: np.ndarray | None = None
         self._net_arrays()
 
@@ -149,8 +150,7 @@ class CompiledExplorer:
     def _relayout_to(self, new: Layout) -> None:
         if new.nwords == self.layout.nwords and (new.widths == self.layout.widths).all():
             return
-        self.relayout(new)
-        self.widenings -= 1  # the symmetry's layout, not a widening
+        self.relayout(new, widening=False)  # the symmetry's layout, not a count outgrowing its field
 
     def orbit_sizes(self) -> np.ndarray:
         """Per node (from 1, index 0 unused) the size of its orbit under the group of
@@ -241,8 +241,9 @@ class CompiledExplorer:
         new = new.filled() if new.nwords > old.nwords else new
         self.relayout(self._orbit_uniform(new))
 
-    def relayout(self, new: Layout) -> None:
-        """Re-lay every stored row (and the outbox's) into the wider layout *new*."""
+    def relayout(self, new: Layout, widening: bool = True) -> None:
+        """Re-lay every stored row (and the outbox's) into the wider layout *new*
+        (counted in :attr:`widenings` when a count outgrew its field)."""
         old = self.layout
         n = int(self.counts[1])
         states = np.zeros((self.states.shape[0], new.nwords), dtype=np.uint64)
@@ -256,7 +257,7 @@ class CompiledExplorer:
         self.clear_cache()
         self._net_arrays()
         self._rehash(len(self.table))
-        self.widenings += 1
+        self.widenings += widening
 
     def _slot_name(self, slot: int) -> str:
         p = self.u.net.places[int(self.u.slot_place[slot])]
