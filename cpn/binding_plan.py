@@ -552,10 +552,9 @@ def _effects(arcs: _Arcs, places: list[FlatPlace]) -> tuple[PlaceEffect, ...]:
         gives = tuple(arcs.outs.get(pidx, ()))
         pure_read = (not timed and not reset and pidx in arcs.in_arcs and pidx in arcs.out_arcs
                      and _same_arcs(arcs.in_arcs[pidx], arcs.out_arcs[pidx]))
-        # an explorer can look the new contents up by (old id, values moved) when
-        # every term is a pattern on an untimed place that is not reset
-        memo = (not pure_read and not timed and not reset and all(isinstance(t, Pattern) for _, t in takes)
-                and all(isinstance(t, Pattern) for _, t, _ in gives))
+        # an explorer can look the new contents up by (old id, values moved) on an
+        # untimed place that is not reset (an expression's value is part of the key)
+        memo = not pure_read and not timed and not reset
         out.append(PlaceEffect(pidx, pl.name, pl.colour_set, takes, gives, reset, pure_read, memo))
     return tuple(out)
 

@@ -312,7 +312,11 @@ class _Emitter:
             self.emit(depth, f"if isinstance({e}, _MSType):")
             self.emit(depth + 1, f"if not _covers({d}, {{_v: _n * {k} for _v, _n in {e}._d.items()}}): "
                                  f"_incs({e}, {incs}); {fail}")
-            self.emit(depth, f"elif {d}.get({e}, 0) < {k}: _incs({e}, {incs}); {fail}")
+            # (the colour-set test inline: the call only to raise)
+            member = self.const(member_test(dc.colour_set), "_in")
+            self.emit(depth, f"elif {d}.get({e}, 0) < {k}:")
+            self.emit(depth + 1, f"if {self.not_member(e, member)}: _incs({e}, {incs})")
+            self.emit(depth + 1, fail)
             return
         early = f" - {dc.early!r}" if dc.early is not None else ""
         if timed and len(terms) == 1 and isinstance(terms[0][1], Pattern):
@@ -395,13 +399,42 @@ class _Emitter:
         """One written place: copy its dict, take the input terms, give the output terms, store it."""
         pidx, timed = eff.place, eff.colour_set.timed
         memo = mode is Mode.EXPLORE and eff.memo
+        given: dict[int, str] = {}  # output expressions evaluated for the memo key
         if memo:
             # the new id of this place depends only on its old id and the token values
-            # the occurrence moves: look it up before building the multiset
-            vals = [self.value_code(term) for _, term in eff.takes] + [self.value_code(t) for _, t, _ in eff.gives]
+            # the occurrence moves (an expression's value, and for an output its class):
+            # look it up before building the multiset
+            vals = []
+            checked = True  # only values of patterns: hashable (tokens bound from places, or built of them)
+            for i, (_, term) in enumerate(eff.takes):
+                if isinstance(term, Pattern):
+                    vals.append(self.value_code(term))
+                    continue
+                r = evaluated.get((pidx, i))
+                if r is None:
+                    r = evaluated[(pidx, i)] = self.tmp("_r")
+                    self.emit(depth, f"{r} = {self.call_code(term)}")
+                vals.append(r)
+                checked = False
+            for i, (_, term, _) in enumerate(eff.gives):
+                if isinstance(term, Pattern):
+                    vals.append(self.value_code(term))
+                    continue
+                r = given[i] = self.tmp("_r")
+                self.emit(depth, f"{r} = {self.call_code(term)}")
+                vals += [f"{r}.__class__", r]
+                checked = False
             mk, mj = self.tmp("_mk"), self.tmp("_mj")
             self.emit(depth, f"{mk} = (PK[{pidx}], {''.join(v + ', ' for v in vals)})")
-            self.emit(depth, f"{mj} = _X{pidx}.get({mk})")
+            if checked:
+                self.emit(depth, f"{mj} = _X{pidx}.get({mk})")
+            else:
+                # an expression's value that cannot be hashed is not a token: the code
+                # below says so as it would without the memo
+                self.emit(depth, "try:")
+                self.emit(depth + 1, f"{mj} = _X{pidx}.get({mk})")
+                self.emit(depth, "except TypeError:")
+                self.emit(depth + 1, f"{mj} = {mk} = None")
             self.emit(depth, f"if {mj} is None:")
             depth += 1
         d, h = self.tmp("_d"), self.tmp("_h")
@@ -414,7 +447,7 @@ class _Emitter:
             if not timed:
                 self.emit(depth, f"{h} = M[{pidx}]._h")
             self.takes(eff, d, h, depth, evaluated)
-        self.gives(eff, d, h, depth)
+        self.gives(eff, d, h, depth, given)
         if timed:
             m = self.tmp("_ms")  # its hash is made when first asked for (TimedMultiSet._h)
             self.emit(depth, f"{m} = _onew(_TMSType); {m}._d = {d}; {m}._n = None")
@@ -422,7 +455,7 @@ class _Emitter:
         elif memo:
             self.emit(depth, f"{mj} = _I{pidx}({d}, {h})")
             self.emit(depth, f"if len(_X{pidx}) >= {MEMO_LIMIT}: _X{pidx}.clear()")
-            self.emit(depth, f"_X{pidx}[{mk}] = {mj}")
+            self.emit(depth, f"_X{pidx}[{mk}] = {mj}" if checked else f"if {mk} is not None: _X{pidx}[{mk}] = {mj}")
             self.emit(depth - 1, f"K[{pidx}] = {mj}")
         elif mode is Mode.EXPLORE:
             # the store's place table interns the new contents: its id goes into the key
@@ -464,11 +497,12 @@ class _Emitter:
                 self.emit(depth, "else:")
                 self.sub_inline(d, h, r, k, depth + 1)
 
-    def gives(self, eff: PlaceEffect, d: str, h: str, depth: int) -> None:
+    def gives(self, eff: PlaceEffect, d: str, h: str, depth: int, given: dict | None = None) -> None:
+        """The output terms; *given* names the locals of output expressions evaluated already."""
         pl_cs, timed, where = eff.colour_set, eff.colour_set.timed, self.where
         member = self.const(member_test(pl_cs), "_in")
         cs = self.const(pl_cs, "_cs")
-        for k, term, adelay in eff.gives:
+        for gi, (k, term, adelay) in enumerate(eff.gives):
             if isinstance(term, Pattern):
                 val = self.value_code(term)
                 needs_check = self.check_colours and self.needs_check(term, pl_cs)
@@ -486,8 +520,10 @@ class _Emitter:
                 else:
                     self.add_inline(d, h, val, k, depth)
                 continue
-            r = self.tmp("_r")
-            self.emit(depth, f"{r} = {self.call_code(term)}")
+            r = given.get(gi) if given else None
+            if r is None:
+                r = self.tmp("_r")
+                self.emit(depth, f"{r} = {self.call_code(term)}")
             helper = self.const(add_expr, "_ae")
             chk = member if self.check_colours else "None"
             if timed:

@@ -12,6 +12,7 @@ import pytest
 
 from analysis import partitioned_state_space, state_space
 from analysis.explore.compiled import kernel as K
+from analysis.explore.compiled import packing
 from analysis.explore.compiled.layout import Layout
 from analysis.explore.compiled.partition import owner_of_counts, slot_constants
 from analysis.explore.partitioned import ModelSpec, ProcessBackend
@@ -113,7 +114,7 @@ def test_the_owner_is_a_fixed_hash_of_the_counts_whatever_the_layout():
     for widths in ([3] * 9, [8, 3, 16, 3, 3, 32, 3, 63, 4]):
         lay = Layout(widths)
         rows = np.zeros((len(counts), lay.nwords), dtype=np.uint64)
-        K.pack_rows(counts, rows, lay.word, lay.shift)
+        packing.pack_rows(counts, rows, lay.word, lay.shift)
         for parts in (2, 3, 5):
             got = np.zeros(len(counts), dtype=np.int64)
             K.row_owners(rows, len(rows), lay.word, lay.shift, lay.mask,

@@ -73,6 +73,18 @@ def test_mcc_symmetric_sorts(instance):
         {q.symmetry.canonical_state(q.state(n)) for n in q.nodes()}
 
 
+def test_a_widening_keeps_one_representative_per_orbit():
+    """PGCD-COL-D02N005's counts outgrow their fields three times and a field moves to
+    a second word, which changes the order of packed rows: the stored
+    representatives are made least again in the new layout (before, an orbit met
+    again got a second node: 5,576 nodes where the quotient has 2,832)."""
+    net = pnml.load(MCC / "PGCD-COL-D02N005" / "model.pnml")
+    full, q = assert_same_as_full(net, backend="compiled")
+    assert q.backend_info["widenings"] >= 1 and q.backend_info["words per state"] == 2
+    _, p = assert_same_as_full(net, backend="python")
+    assert (p.num_nodes, p.num_arcs, len(p.dead_markings())) == (q.num_nodes, q.num_arcs, len(q.dead_markings()))
+
+
 def test_shared_memory_has_the_full_symmetric_group():
     q = state_space(pnml.load(MCC / "SharedMemory-COL-000005" / "model.pnml"), reduce="symmetry")
     assert q.reduction.info["symmetry group"] == "P: all 120 permutations"

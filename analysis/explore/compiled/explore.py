@@ -28,7 +28,8 @@ from cpn.errors import CPNError
 from cpn.unfold import Unfolding
 
 from . import kernel as K
-from .symmetry import stabilisers
+from . import packing
+from .symmetry import canonical_rows, stabilisers
 from .layout import Layout
 from .store import CompiledArcs, CompiledStore
 
@@ -96,6 +97,10 @@ class CompiledExplorer:
         up = np.where(d > 0, d, 0).astype(np.uint64)
         down = np.where(d < 0, -d, 0).astype(np.uint64)
         self._eff = (lay.word[u.eff_slot], up << sh, down << sh, lay.mask[u.eff_slot] << sh, u.eff_slot)
+        self._tdem = _trigger_demands(u, self._triggers, *self._pre)
+        # the kernel reads an effect's word, increase, decrease and mask together: one row each
+        self._eff_rows = np.stack([a.astype(np.uint64) for a in self._eff[:4]], axis=1) if len(d) else \
+            np.zeros((0, 4), dtype=np.uint64)
 
     def tune_triggers(self, sample: int = 1 << 16) -> None:
         """Choose each unfolded transition's trigger slot (see :func:`_triggers`)
@@ -107,17 +112,18 @@ class CompiledExplorer:
             return
         lay = self.layout
         counts = np.zeros((n, self.u.num_slots), dtype=np.int64)
-        K.unpack_rows(self.states, 0, n, lay.word, lay.shift, lay.mask, 0, self.u.num_slots, counts)
+        packing.unpack_rows(self.states, 0, n, lay.word, lay.shift, lay.mask, 0, self.u.num_slots, counts)
         self._triggers = _triggers(self.u, (counts > 0).mean(axis=0))
+        self._tdem = _trigger_demands(self.u, self._triggers, *self._pre)
 
     def _expand(self, limit_nodes: int, limit_arcs: int, batch: int) -> int:
         u, lay = self.u, self.layout
         return K.expand(
             self.states, lay.nwords, self.table, self.counts, self.out_start, self.parent_arc,
             self.arc_dst, self.arc_bid, self.rank, self.elems,
-            self._group_of, u.pre_ptr, *self._pre, u.eff_ptr, *self._eff,
+            self._group_of, u.pre_ptr, *self._pre, u.eff_ptr, self._eff_rows, u.eff_slot,
             u.inh_ptr, u.inh_lo, u.inh_hi, self._inh_weight, u.rst_ptr, u.rst_lo, u.rst_hi,
-            lay.word, lay.shift, lay.mask, *self._triggers, self._bit_slot,
+            lay.word, lay.shift, lay.mask, *self._triggers, *self._tdem, self._bit_slot,
             limit_nodes, limit_arcs, batch, self.info,
             self.nparts, self.me, self.own_r, self.own_d, self.out_rows, self.out_owner, self.out_n,
             self.out_cache, self.sym_map)
@@ -229,7 +235,7 @@ class CompiledExplorer:
         # the count it must hold: the row being expanded plus the largest increase of the slot
         row = self.states[k - 1:k]
         cur = np.zeros((1, 1), dtype=np.int64)
-        K.unpack_rows(row, 0, 1, old.word, old.shift, old.mask, slot, slot + 1, cur)
+        packing.unpack_rows(row, 0, 1, old.word, old.shift, old.mask, slot, slot + 1, cur)
         inc = self.u.eff_delta[self.u.eff_slot == slot]
         need = int(cur[0, 0]) + int(inc.max() if len(inc) else 1)
         try:
@@ -247,15 +253,20 @@ class CompiledExplorer:
         old = self.layout
         n = int(self.counts[1])
         states = np.zeros((self.states.shape[0], new.nwords), dtype=np.uint64)
-        K.repack(self.states, n, old.word, old.shift, old.mask, states, new.word, new.shift)
+        packing.repack(self.states, n, old.word, old.shift, old.mask, states, new.word, new.shift)
         self.states = states
         if self.nparts > 1:
             out = np.zeros((self.out_rows.shape[0], new.nwords), dtype=np.uint64)
-            K.repack(self.out_rows, int(self.out_n[0]), old.word, old.shift, old.mask, out, new.word, new.shift)
+            packing.repack(self.out_rows, int(self.out_n[0]), old.word, old.shift, old.mask, out, new.word, new.shift)
             self.out_rows = out
         self.layout = new
         self.clear_cache()
         self._net_arrays()
+        if len(self.sym_map):
+            # the stored representatives were the least rows in the old layout's order: make
+            # them the least in the new one, or an orbit met again would get a second node
+            canonical_rows(self.states, n, new.nwords, self.sym_map, new.word, new.shift, new.mask,
+                           self._bit_slot)
         self._rehash(len(self.table))
         self.widenings += widening
 
@@ -330,7 +341,7 @@ class CompiledExplorer:
 
     def _add_initial(self) -> None:
         counts = self.u.initial.reshape(1, -1).astype(np.int64)
-        K.pack_rows(counts, self.states[:1], self.layout.word, self.layout.shift)
+        packing.pack_rows(counts, self.states[:1], self.layout.word, self.layout.shift)
         K.rebuild_table(self.states, self.layout.nwords, 1, self.table)
         self.counts[1] = 1
 
@@ -412,6 +423,61 @@ def _triggers(u: Unfolding, marked: np.ndarray | None = None) -> tuple:
     else:
         use = U > 2 * S
     return trig_ptr, trig_u, always, bool(use)
+
+
+def _trigger_demands(u: Unfolding, triggers: tuple, pre_word: np.ndarray, pre_m: np.ndarray,
+                     pre_t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(trig_rec, tdem_ptr, tdem)``: the demands of the listed transitions in
+    the order of ``trig_u``, so that the kernel checks the candidates of a
+    marked slot in one sequential read.  A demand of one token on the trigger
+    slot itself is left out (the slot is marked when its candidates are
+    checked).  Row *i* of ``trig_rec`` is ``(u, word, mask, count)``: the
+    transition at position *i* of ``trig_u`` and its first demand left, in
+    place (as ``pre_word``, ``pre_m``, ``pre_t``; ``(0, 0, 0)``, always met,
+    when none is left); rows ``tdem_ptr[i] .. tdem_ptr[i + 1] - 1`` of
+    ``tdem`` are its other demands, ``(word, mask, count)`` each.  All
+    ``uint64``.
+
+    >>> import cpn
+    >>> from cpn.unfold import unfold
+    >>> top = cpn.Module("M")
+    >>> p = top.place("p", cpn.UNIT, init=[()])
+    >>> q = top.place("q", cpn.UNIT, init=[(), ()])
+    >>> t = top.transition("t"); _ = top.arc(p, t, ()), top.arc(q, t, cpn.ms((), ()))
+    >>> u = unfold(cpn.Net(top))
+    >>> [int(s) for s in u.pre_slot], [int(c) for c in u.pre_count]
+    ([0, 1], [1, 2])
+    >>> trig = _triggers(u)  # t listed under slot 0 (p)
+    >>> rec, ptr, dem = _trigger_demands(u, trig, np.array([0, 0]), np.array([1, 6], dtype=np.uint64),
+    ...                                  np.array([1, 4], dtype=np.uint64))
+    >>> rec.tolist(), [int(x) for x in ptr], dem.tolist()  # q's demand of 2 (4 under mask 6) is left
+    ([[0, 0, 6, 4]], [0, 0], [])
+    """
+    trig_ptr, trig_u = triggers[0], triggers[1]
+    counts = np.diff(u.pre_ptr)
+    slot_of = np.repeat(np.arange(len(trig_ptr) - 1), np.diff(trig_ptr))  # trigger slot per position
+    # the pre rows of each listed transition, in trig_u order
+    lens = counts[trig_u]
+    starts = np.repeat(u.pre_ptr[trig_u], lens)
+    offs = np.arange(int(lens.sum())) - np.repeat(np.cumsum(lens) - lens, lens)
+    rows = starts + offs
+    pos = np.repeat(np.arange(len(trig_u)), lens)
+    keep = ~((u.pre_slot[rows] == slot_of[pos]) & (u.pre_count[rows] == 1))
+    rows, pos = rows[keep], pos[keep]
+    first = np.ones(len(rows), dtype=bool)
+    first[1:] = pos[1:] != pos[:-1]
+    rec = np.zeros((len(trig_u), 4), dtype=np.uint64)
+    rec[:, 0] = trig_u
+    rec[pos[first], 1] = pre_word[rows[first]]
+    rec[pos[first], 2] = pre_m[rows[first]]
+    rec[pos[first], 3] = pre_t[rows[first]]
+    rows, pos = rows[~first], pos[~first]
+    ptr = np.searchsorted(pos, np.arange(len(trig_u) + 1)).astype(np.uint64)
+    dem = np.empty((len(rows), 3), dtype=np.uint64)
+    dem[:, 0] = pre_word[rows]
+    dem[:, 1] = pre_m[rows]
+    dem[:, 2] = pre_t[rows]
+    return rec, ptr, dem
 
 
 def _table(size: int, nwords: int) -> np.ndarray:

@@ -14,6 +14,9 @@ overflow, a limit is reached or a count would not fit its field, and says
 which; the driver (:mod:`analysis.explore.compiled.explore`) grows the buffers,
 widens the fields or ends the run.
 
+The hottest loops index with unsigned integers: numba then emits no
+wrap-around code for negative indices.
+
 Each node's expansion is a transaction: if it cannot be finished, the rows,
 table entries, arcs and binding-element ranks it added are undone (table
 entries in the reverse order they were made, which restores a
@@ -236,10 +239,10 @@ def _row_lin3(a, b, r, slot_word, slot_shift, slot_mask, own_r):
 @njit(cache=True)
 def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bid, rank, elems,
            group_of, pre_ptr, pre_word, pre_m, pre_t,
-           eff_ptr, eff_word, eff_add, eff_sub, eff_m, eff_slot,
+           eff_ptr, eff, eff_slot,
            inh_ptr, inh_lo, inh_hi, inh_weight, rst_ptr, rst_lo, rst_hi,
-           slot_word, slot_shift, slot_mask, trig_ptr, trig_u, always_u, use_triggers, bit_slot,
-           limit_nodes, limit_arcs, max_nodes_in_batch, info,
+           slot_word, slot_shift, slot_mask, trig_ptr, trig_u, always_u, use_triggers, trig_rec, tdem_ptr, tdem,
+           bit_slot, limit_nodes, limit_arcs, max_nodes_in_batch, info,
            nparts, me, own_r, own_d, out_rows, out_owner, out_n, out_cache, sym_map):
     """Expand nodes from ``counts[0]`` (the next node, from 1) on.
 
@@ -255,17 +258,25 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
     it demands) and those demanding nothing (*always_u*) are checked; else
     all are.  The marked slots are read from the row's set bits
     (``bit_slot[64 * word + bit]`` is the slot of a bit), so the scan costs
-    the marked slots, not all of them.  The enabled ones of the best priority group (``group_of[u]``,
-    ascending) occur, in order of *u*.  A node's successors are built and
-    hashed, and their table entries prefetched, before any is looked up; and
-    the next node's are made (into the other of two scratch buffers) before
-    this node's are looked up, so the memory reads overlap with work.
+    the marked slots, not all of them.  A marked slot's candidates are
+    checked in one sequential read of ``trig_rec`` (per position of
+    ``trig_u``: the transition and its first demand left, the trigger's own
+    demand of one token being met) and, for the few with more, ``tdem``
+    (see :func:`analysis.explore.compiled.explore._trigger_demands`); the
+    enabled ones go into a bit set over *u*, read back in ascending order.
+    The enabled ones of the best
+    priority group (``group_of[u]``, ascending) occur, in order of *u*.  A
+    node's successors are built and hashed, and their table entries
+    prefetched, before any is looked up; and the next node's are made (into
+    the other of two scratch buffers) before this node's are looked up, so
+    the memory reads overlap with work.
 
     Demands and effects come in place: ``pre_m``/``pre_t`` are a field's mask
     and its demand shifted to the field (so ``row & m < t`` is "too few
-    tokens" without a shift), ``eff_add``/``eff_sub`` the increase or decrease
-    shifted likewise, ``eff_m`` the field's mask; every increase fits its
-    field's mask (the driver widens first).
+    tokens" without a shift); row *j* of ``eff`` is an effect's word, its
+    increase and decrease shifted likewise (one of them 0) and the field's
+    mask, read together; every increase fits its field's mask (the driver
+    widens first).
 
     Partitions (*nparts* > 1; the single-process run passes 1 and empty
     arrays, and pays one test of a constant per node and per successor): a
@@ -302,6 +313,7 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
     own = np.ones((2, W if parted else 1), dtype=np.int64)  # 1: look up here; 0: to the outbox
     scratch = np.empty((2, W, nwords), dtype=np.uint64)
     cbits = np.zeros((U + 63) // 64 if use_triggers else 1, dtype=np.uint64)
+    few_words = len(cbits) <= 64
     sym_img = np.zeros((2, nwords), dtype=np.uint64)
     unparts = np.uint64(max(nparts, 1))
     n_out = out_n[0]
@@ -338,27 +350,53 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
             # the enabled unfolded transitions, in order
             nc = 0
             if use_triggers:
-                # the candidates as a bit set over u, read back in ascending order
-                for w in range(len(cbits)):
-                    cbits[w] = 0
+                # the enabled candidates as a bit set over u, read back in ascending order; the
+                # candidates of a marked slot are checked in one sequential read of their demands
+                # (tdem: in trig_u's order, a demand of one token on the marked slot left out)
+                # (cbits is all 0 here: read back, each word is cleared; with at most 64 words,
+                # summ has a bit per word that may be set, so only those are read back)
+                summ = np.uint64(0)
                 # the marked slots from the set bits of the row: a field's bits are cleared once seen
                 for w in range(nwords):
                     bits = states[cur, w]
                     while bits:
                         s = bit_slot[(w << 6) + np.int64(trailing_zeros(bits))]
                         bits &= ~(slot_mask[s] << slot_shift[s])
-                        for i in range(trig_ptr[s], trig_ptr[s + 1]):
-                            t = trig_u[i]
-                            cbits[t >> 6] |= np.uint64(1) << np.uint64(t & 63)
-                for i in range(len(always_u)):
+                        for i in range(np.uint64(trig_ptr[s]), np.uint64(trig_ptr[s + 1])):
+                            # (unsigned indices: no wrap-around code) the first demand without a
+                            # branch, the others (rare) after it
+                            ok = states[cur, trig_rec[i, 1]] & trig_rec[i, 2] >= trig_rec[i, 3]
+                            if tdem_ptr[i] != tdem_ptr[i + np.uint64(1)]:
+                                for j in range(np.uint64(tdem_ptr[i]), np.uint64(tdem_ptr[i + np.uint64(1)])):
+                                    if states[cur, tdem[j, 0]] & tdem[j, 1] < tdem[j, 2]:
+                                        ok = False
+                            t = trig_rec[i, 0]
+                            cw = t >> np.uint64(6)
+                            cbits[cw] |= np.uint64(ok) << (t & np.uint64(63))
+                            summ |= np.uint64(ok) << (cw & np.uint64(63))
+                for i in range(len(always_u)):  # they demand nothing
                     t = always_u[i]
                     cbits[t >> 6] |= np.uint64(1) << np.uint64(t & 63)
-                for w in range(len(cbits)):
-                    bits = cbits[w]
-                    while bits:
-                        cand[qb, nc] = (w << 6) + np.int64(trailing_zeros(bits))
-                        nc += 1
-                        bits &= bits - np.uint64(1)
+                    summ |= np.uint64(1) << np.uint64((t >> 6) & 63)
+                if few_words:
+                    while summ:
+                        w = np.int64(trailing_zeros(summ))
+                        summ &= summ - np.uint64(1)
+                        bits = cbits[w]
+                        cbits[w] = 0
+                        while bits:
+                            cand[qb, nc] = (w << 6) + np.int64(trailing_zeros(bits))
+                            nc += 1
+                            bits &= bits - np.uint64(1)
+                else:
+                    for w in range(len(cbits)):
+                        bits = cbits[w]
+                        if bits:
+                            cbits[w] = 0
+                            while bits:
+                                cand[qb, nc] = (w << 6) + np.int64(trailing_zeros(bits))
+                                nc += 1
+                                bits &= bits - np.uint64(1)
             else:
                 for u in range(U):
                     cand[qb, u] = u
@@ -370,12 +408,13 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
                 if best >= 0 and group_of[u] != best:
                     break  # a worse priority group: the best one has enabled transitions
                 ok = True
-                for j in range(pre_ptr[u], pre_ptr[u + 1]):
-                    if states[cur, pre_word[j]] & pre_m[j] < pre_t[j]:  # field < demand, both in place
-                        ok = False
-                        break
-                if not ok:
-                    continue
+                if not use_triggers:  # (with triggers, the demands are met already)
+                    for j in range(pre_ptr[u], pre_ptr[u + 1]):
+                        if states[cur, pre_word[j]] & pre_m[j] < pre_t[j]:  # field < demand, both in place
+                            ok = False
+                            break
+                    if not ok:
+                        continue
                 for j in range(inh_ptr[u], inh_ptr[u + 1]):
                     tot = np.uint64(0)
                     for s in range(inh_lo[j], inh_hi[j]):
@@ -403,15 +442,15 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
                         scratch[qb, i, slot_word[s]] &= ~(slot_mask[s] << slot_shift[s])
                 for j in range(eff_ptr[u], eff_ptr[u + 1]):
                     # an increase or a decrease (the other is 0): no branch on which
-                    w = eff_word[j]
-                    add = eff_add[j]
-                    m = eff_m[j]
+                    w = np.int64(eff[j, 0])
+                    add = eff[j, 1]
+                    m = eff[j, 3]
                     x = scratch[qb, i, w]
                     if x & m > m - add:  # the field would pass its mask (never when add is 0)
                         info[0] = eff_slot[j]
                         made = False
                         break
-                    scratch[qb, i, w] = x + add - eff_sub[j]  # never below 0: the demand is there
+                    scratch[qb, i, w] = x + add - eff[j, 2]  # never below 0: the demand is there
                 if not made:
                     break
                 if len(sym_map):
@@ -531,70 +570,3 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
     counts[3] = n_elems
     out_n[0] = n_out
     return status
-
-
-@njit(cache=True)
-def pack_rows(counts2d, states, slot_word, slot_shift):
-    """Write count rows (``int64``, one column per slot) into packed rows."""
-    n, S = counts2d.shape
-    for r in range(n):
-        for w in range(states.shape[1]):
-            states[r, w] = 0
-        for s in range(S):
-            states[r, slot_word[s]] |= np.uint64(counts2d[r, s]) << slot_shift[s]
-
-
-@njit(cache=True)
-def unpack_rows(states, lo, hi, slot_word, slot_shift, slot_mask, s_lo, s_hi, out):
-    """Counts of slots ``s_lo .. s_hi-1`` of rows ``lo .. hi-1`` into *out*."""
-    for r in range(lo, hi):
-        for s in range(s_lo, s_hi):
-            out[r - lo, s - s_lo] = np.int64((states[r, slot_word[s]] >> slot_shift[s]) & slot_mask[s])
-
-
-@njit(cache=True)
-def count_bounds(states, n, slot_word, slot_shift, slot_mask, place_lo, slot_hi, slot_lo, place_hi, place_lo_out):
-    """In one pass over rows ``0 .. n-1``: per slot its largest and smallest
-    count (*slot_hi*, *slot_lo*), per place its largest and smallest number of
-    tokens (*place_hi*, *place_lo_out*); returns the most tokens in one row.
-    The caller makes sure no sum can pass 2**63."""
-    S = len(slot_word)
-    P = len(place_lo) - 1
-    for s in range(S):
-        slot_hi[s] = 0
-        slot_lo[s] = -1
-    for p in range(P):
-        place_hi[p] = 0
-        place_lo_out[p] = -1
-    most = 0
-    for r in range(n):
-        row_total = 0
-        for p in range(P):
-            tot = 0
-            for s in range(place_lo[p], place_lo[p + 1]):
-                v = np.int64((states[r, slot_word[s]] >> slot_shift[s]) & slot_mask[s])
-                tot += v
-                if v > slot_hi[s]:
-                    slot_hi[s] = v
-                if slot_lo[s] < 0 or v < slot_lo[s]:
-                    slot_lo[s] = v
-            if tot > place_hi[p]:
-                place_hi[p] = tot
-            if place_lo_out[p] < 0 or tot < place_lo_out[p]:
-                place_lo_out[p] = tot
-            row_total += tot
-        if row_total > most:
-            most = row_total
-    return most
-
-
-@njit(cache=True)
-def repack(old, n, old_word, old_shift, old_mask, new, new_word, new_shift):
-    """Rows ``0 .. n-1`` of *old* re-laid into *new* (the fields widened)."""
-    S = len(old_word)
-    for r in range(n):
-        for w in range(new.shape[1]):
-            new[r, w] = 0
-        for s in range(S):
-            v = (old[r, old_word[s]] >> old_shift[s]) & old_mask[s]
-            new[r, new_word[s]] |= v << new_shift[s]

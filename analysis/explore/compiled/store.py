@@ -13,6 +13,7 @@ from cpn import MultiSet, State
 from cpn.unfold import Unfolding
 
 from . import kernel as K
+from . import packing
 from .layout import Layout
 
 __all__ = ["CompiledStore", "CompiledArcs"]
@@ -39,7 +40,7 @@ class CompiledStore:
         lay = self.layout
         s_hi = len(lay.widths) if s_hi is None else s_hi
         out = np.zeros((hi - lo, s_hi - s_lo), dtype=np.int64)
-        K.unpack_rows(self.rows, lo, hi, lay.word, lay.shift, lay.mask, s_lo, s_hi, out)
+        packing.unpack_rows(self.rows, lo, hi, lay.word, lay.shift, lay.mask, s_lo, s_hi, out)
         return out
 
     def state_of(self, n: int) -> State:
@@ -67,7 +68,7 @@ class CompiledStore:
         if not self.layout.fits(counts):
             return None
         row = np.zeros((1, self.layout.nwords), dtype=np.uint64)
-        K.pack_rows(counts.reshape(1, -1), row, self.layout.word, self.layout.shift)
+        packing.pack_rows(counts.reshape(1, -1), row, self.layout.word, self.layout.shift)
         n = int(K.find_packed(self._table, self.layout.nwords, row[0]))
         return n if 1 <= n <= len(self.rows) else None
 
@@ -82,7 +83,7 @@ class CompiledStore:
         S, P = len(lay.widths), len(u.place_lo) - 1
         slot_hi, slot_lo = np.zeros(S, dtype=np.int64), np.zeros(S, dtype=np.int64)
         place_hi, place_lo = np.zeros(P, dtype=np.int64), np.zeros(P, dtype=np.int64)
-        most = K.count_bounds(self.rows, len(self), lay.word, lay.shift, lay.mask,
+        most = packing.count_bounds(self.rows, len(self), lay.word, lay.shift, lay.mask,
                               np.asarray(u.place_lo, dtype=np.int64), slot_hi, slot_lo, place_hi, place_lo)
         values = u.slot_value
         integer, upper, lower = {}, {}, {}
@@ -144,7 +145,7 @@ class CompiledStore:
             firsts = order[new]
             reps = self.rows[:n][firsts]
             out = np.zeros((len(firsts), s_hi - s_lo), dtype=np.int64)
-            K.unpack_rows(reps, 0, len(firsts), lay.word, lay.shift, lay.mask, s_lo, s_hi, out)
+            packing.unpack_rows(reps, 0, len(firsts), lay.word, lay.shift, lay.mask, s_lo, s_hi, out)
             rows = list(out)
         values = u.slot_value[s_lo:s_hi]
         multisets = tuple(MultiSet._make({values[j]: int(r[j]) for j in np.flatnonzero(r).tolist()}) for r in rows)

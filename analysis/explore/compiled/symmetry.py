@@ -24,7 +24,7 @@ import numpy as np
 from numba import njit
 from numba.cpython.unsafe.numbers import trailing_zeros
 
-__all__ = ["stabilisers"]
+__all__ = ["stabilisers", "canonical_rows"]
 
 
 @njit(cache=True, inline="always")
@@ -82,3 +82,13 @@ def stabilisers(states, n, nwords, sym_map, slot_word, slot_shift, slot_mask, bi
             if same:
                 c += 1
         out[r] = c
+
+
+@njit(cache=True)
+def canonical_rows(states, n, nwords, sym_map, slot_word, slot_shift, slot_mask, bit_slot):
+    """Replace rows ``0 .. n-1`` of *states* by their least images: after a
+    re-layout, the order of packed rows is not the one they were least in."""
+    a = states.reshape((1, states.shape[0], nwords))
+    img = np.zeros((2, nwords), dtype=np.uint64)
+    for r in range(n):
+        _least_image(a, 0, r, nwords, sym_map, slot_word, slot_shift, slot_mask, bit_slot, img)

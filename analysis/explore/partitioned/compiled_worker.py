@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from ..compiled import kernel as K
+from ..compiled import packing
 from ..compiled.explore import CompiledExplorer
 from ..compiled.layout import Layout
 from .spec import ModelSpec
@@ -157,7 +158,7 @@ class CompiledPartitionWorker:
                 if not np.array_equal(widths, ex.layout.widths):
                     src, dst = Layout(widths), ex.layout
                     re = np.zeros((len(rows), dst.nwords), dtype=np.uint64)
-                    K.repack(rows, len(rows), src.word, src.shift, src.mask, re, dst.word, dst.shift)
+                    packing.repack(rows, len(rows), src.word, src.shift, src.mask, re, dst.word, dst.shift)
                     rows = re
             ex.reserve(len(rows))
             K.insert_rows(ex.states, ex.layout.nwords, ex.table, ex.counts, np.ascontiguousarray(rows),
@@ -185,7 +186,7 @@ class CompiledPartitionWorker:
                 widths, rows = self._level_out
                 lay = Layout(widths)
                 cnt = np.zeros((len(rows), len(lay.widths)), dtype=np.int64)
-                K.unpack_rows(rows, 0, len(rows), lay.word, lay.shift, lay.mask, 0, len(lay.widths), cnt)
+                packing.unpack_rows(rows, 0, len(rows), lay.word, lay.shift, lay.mask, 0, len(lay.widths), cnt)
                 self.graph_extra.append(cnt)
                 tgt[remote] = -(self._n_extra + (-dst[remote] - 1)) - 1
                 self._n_extra += len(rows)
