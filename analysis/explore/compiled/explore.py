@@ -483,8 +483,13 @@ def _trigger_demands(u: Unfolding, triggers: tuple, pre_word: np.ndarray, pre_m:
 def _table(size: int, nwords: int) -> np.ndarray:
     """An empty hash table of *size* entries (a row's words and its node),
     on transparent huge pages where the system allows (fewer TLB misses on
-    its random reads)."""
-    t = np.zeros((size, nwords + 1), dtype=np.uint64)
+    its random reads), starting at a cache line (a large allocation starts
+    16 bytes into its page: an entry of 32 bytes would then span two lines
+    every other time)."""
+    width = nwords + 1
+    raw = np.zeros(size * width + 8, dtype=np.uint64)
+    skip = (-raw.ctypes.data % 64) // 8
+    t = raw[skip:skip + size * width].reshape(size, width)
     if t.nbytes >= 1 << 22:
         _huge_pages(t)
     return t
