@@ -236,6 +236,19 @@ def _row_lin3(a, b, r, slot_word, slot_shift, slot_mask, own_r):
     return lin
 
 
+@njit(cache=True, inline="always")
+def _read_back(cbits, w, cand, qb, nc):
+    """Append the members of word *w* of bit set *cbits* to ``cand[qb, nc:]``,
+    ascending, and clear the word; returns the new count."""
+    bits = cbits[w]
+    cbits[w] = 0
+    while bits:
+        cand[qb, nc] = (w << 6) + np.int64(trailing_zeros(bits))
+        nc += 1
+        bits &= bits - np.uint64(1)
+    return nc
+
+
 @njit(cache=True)
 def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bid, rank, elems,
            group_of, pre_ptr, pre_word, pre_m, pre_t,
@@ -382,21 +395,11 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
                     while summ:
                         w = np.int64(trailing_zeros(summ))
                         summ &= summ - np.uint64(1)
-                        bits = cbits[w]
-                        cbits[w] = 0
-                        while bits:
-                            cand[qb, nc] = (w << 6) + np.int64(trailing_zeros(bits))
-                            nc += 1
-                            bits &= bits - np.uint64(1)
+                        nc = _read_back(cbits, w, cand, qb, nc)
                 else:
                     for w in range(len(cbits)):
-                        bits = cbits[w]
-                        if bits:
-                            cbits[w] = 0
-                            while bits:
-                                cand[qb, nc] = (w << 6) + np.int64(trailing_zeros(bits))
-                                nc += 1
-                                bits &= bits - np.uint64(1)
+                        if cbits[w]:
+                            nc = _read_back(cbits, w, cand, qb, nc)
             else:
                 for u in range(U):
                     cand[qb, u] = u
