@@ -402,8 +402,8 @@ class _Emitter:
         given: dict[int, str] = {}  # output expressions evaluated for the memo key
         if memo:
             # the new id of this place depends only on its old id and the token values
-            # the occurrence moves (an expression's value, and for an output its class):
-            # look it up before building the multiset
+            # the occurrence moves (an expression's value too): look it up before building
+            # the multiset
             vals = []
             checked = True  # only values of patterns: hashable (tokens bound from places, or built of them)
             for i, (_, term) in enumerate(eff.takes):
@@ -422,7 +422,10 @@ class _Emitter:
                     continue
                 r = given[i] = self.tmp("_r")
                 self.emit(depth, f"{r} = {self.call_code(term)}")
-                vals += [f"{r}.__class__", r]
+                # its colours checked before the look-up, on every occurrence: a value that
+                # passes is one the memo's equality cannot confuse (no True for 1)
+                self.check_output(eff, r, depth)
+                vals.append(r)
                 checked = False
             mk, mj = self.tmp("_mk"), self.tmp("_mj")
             self.emit(depth, f"{mk} = (PK[{pidx}], {''.join(v + ', ' for v in vals)})")
@@ -521,6 +524,7 @@ class _Emitter:
                     self.add_inline(d, h, val, k, depth)
                 continue
             r = given.get(gi) if given else None
+            check = self.check_colours and r is None  # (a value evaluated for the memo is checked)
             if r is None:
                 r = self.tmp("_r")
                 self.emit(depth, f"{r} = {self.call_code(term)}")
@@ -539,15 +543,27 @@ class _Emitter:
             self.emit(depth, f"if isinstance({r}, _MSType):")
             v, n = self.tmp("_v"), self.tmp("_n")
             self.emit(depth + 1, f"for {v}, {n} in {r}._d.items():")
-            if self.check_colours:
+            if check:
                 self.emit(depth + 2, f"if {self.not_member(v, member)}: "
                                      + self.raise_colour_error(v, eff, cs))
             self.add_inline(d, h, v, f"({n} * {k})", depth + 2)
             self.emit(depth, "else:")
-            if self.check_colours:
+            if check:
                 self.emit(depth + 1, f"if {self.not_member(r, member)}: "
                                      + self.raise_colour_error(r, eff, cs))
             self.add_inline(d, h, r, k, depth + 1)
+
+    def check_output(self, eff: PlaceEffect, r: str, depth: int) -> None:
+        """Raise unless output value *r* (a value or a multiset) is in its place's colour set."""
+        if not self.check_colours:
+            return
+        member = self.const(member_test(eff.colour_set), "_in")
+        cs = self.const(eff.colour_set, "_cs")
+        v = self.tmp("_v")
+        self.emit(depth, f"if isinstance({r}, _MSType):")
+        self.emit(depth + 1, f"for {v} in {r}._d:")
+        self.emit(depth + 2, f"if {self.not_member(v, member)}: " + self.raise_colour_error(v, eff, cs))
+        self.emit(depth, f"elif {self.not_member(r, member)}: " + self.raise_colour_error(r, eff, cs))
 
     def raise_colour_error(self, val: str, eff: PlaceEffect, cs: str) -> str:
         return f"raise {self.const(colour_error, '_ce')}({val}, {eff.place_name!r}, {self.where!r}, {cs})"

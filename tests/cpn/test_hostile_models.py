@@ -144,6 +144,23 @@ def test_a_failing_output_subtraction_names_the_transition_and_the_arc():
     assert "M'T 1" in text and "arc expression to place M'B 1" in text and "cannot subtract" in text
 
 
+@pytest.mark.parametrize("value", [lambda x: 1 if x == 0 else True, lambda x: ms(1) if x == 0 else ms(True)],
+                         ids=["value", "multiset"])
+def test_an_output_equal_to_a_valid_one_is_still_checked(value):
+    """``True == 1`` in Python, but True is no value of an integer colour set: the
+    explorer's memo of (old multiset, values moved) -> new multiset, which keeps the
+    answer of binding x=0 (giving ``1``) for every content of B, must not answer for
+    binding x=1 (giving ``True``) in the same state."""
+    X, I = colours.integer("X", 0, 1), colours.integer("I", 0, 5)
+    top = cpn.Module("M")
+    a, b = top.place("A", X, init=X.all()), top.place("B", I)
+    t = top.transition("T")
+    top.arc(a, t, var("x", X), both=True)  # read: x=0 then x=1 in every state
+    top.arc(t, b, value)
+    with pytest.raises(ColourError, match=r"M'T 1.*True.*M'B 1|M'B 1.*True"):
+        state_space(cpn.Net(top), backend="python", max_nodes=20)
+
+
 def test_a_negative_arc_delay_names_the_transition_and_the_arc():
     top = cpn.Module("M")
     a = top.place("A", TT, init=[1])
