@@ -405,7 +405,7 @@ class _Emitter:
             # the occurrence moves (an expression's value too): look it up before building
             # the multiset
             vals = []
-            checked = True  # only values of patterns: hashable (tokens bound from places, or built of them)
+            hashable = True  # only values of patterns (tokens bound from places, or built of them)
             for i, (_, term) in enumerate(eff.takes):
                 if isinstance(term, Pattern):
                     vals.append(self.value_code(term))
@@ -415,7 +415,7 @@ class _Emitter:
                     r = evaluated[(pidx, i)] = self.tmp("_r")
                     self.emit(depth, f"{r} = {self.call_code(term)}")
                 vals.append(r)
-                checked = False
+                hashable = False
             for i, (_, term, _) in enumerate(eff.gives):
                 if isinstance(term, Pattern):
                     vals.append(self.value_code(term))
@@ -426,10 +426,10 @@ class _Emitter:
                 # passes is one the memo's equality cannot confuse (no True for 1)
                 self.check_output(eff, r, depth)
                 vals.append(r)
-                checked = False
+                hashable = False
             mk, mj = self.tmp("_mk"), self.tmp("_mj")
             self.emit(depth, f"{mk} = (PK[{pidx}], {''.join(v + ', ' for v in vals)})")
-            if checked:
+            if hashable:
                 self.emit(depth, f"{mj} = _X{pidx}.get({mk})")
             else:
                 # an expression's value that cannot be hashed is not a token: the code
@@ -458,7 +458,7 @@ class _Emitter:
         elif memo:
             self.emit(depth, f"{mj} = _I{pidx}({d}, {h})")
             self.emit(depth, f"if len(_X{pidx}) >= {MEMO_LIMIT}: _X{pidx}.clear()")
-            self.emit(depth, f"_X{pidx}[{mk}] = {mj}" if checked else f"if {mk} is not None: _X{pidx}[{mk}] = {mj}")
+            self.emit(depth, f"_X{pidx}[{mk}] = {mj}" if hashable else f"if {mk} is not None: _X{pidx}[{mk}] = {mj}")
             self.emit(depth - 1, f"K[{pidx}] = {mj}")
         elif mode is Mode.EXPLORE:
             # the store's place table interns the new contents: its id goes into the key
