@@ -327,6 +327,8 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
     scratch = np.empty((2, W, nwords), dtype=np.uint64)
     cbits = np.zeros((U + 63) // 64 if use_triggers else 1, dtype=np.uint64)
     few_words = len(cbits) <= 64
+    plain = len(inh_lo) == 0 and (U == 0 or group_of[U - 1] == group_of[0])  # (group_of ascends)
+    resets = len(rst_lo) > 0
     sym_img = np.zeros((2, nwords), dtype=np.uint64)
     unparts = np.uint64(max(nparts, 1))
     n_out = out_n[0]
@@ -406,32 +408,35 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
                 nc = U
             nq = 0
             best = -1
-            for i in range(nc):
-                u = cand[qb, i]
-                if best >= 0 and group_of[u] != best:
-                    break  # a worse priority group: the best one has enabled transitions
-                ok = True
-                if not use_triggers:  # (with triggers, the demands are met already)
-                    for j in range(pre_ptr[u], pre_ptr[u + 1]):
-                        if states[cur, pre_word[j]] & pre_m[j] < pre_t[j]:  # field < demand, both in place
+            if use_triggers and plain:
+                nq = nc  # one priority group, no inhibitor arcs: every candidate read back is enabled
+            else:
+                for i in range(nc):
+                    u = cand[qb, i]
+                    if best >= 0 and group_of[u] != best:
+                        break  # a worse priority group: the best one has enabled transitions
+                    ok = True
+                    if not use_triggers:  # (with triggers, the demands are met already)
+                        for j in range(pre_ptr[u], pre_ptr[u + 1]):
+                            if states[cur, pre_word[j]] & pre_m[j] < pre_t[j]:  # field < demand, both in place
+                                ok = False
+                                break
+                        if not ok:
+                            continue
+                    for j in range(inh_ptr[u], inh_ptr[u + 1]):
+                        tot = np.uint64(0)
+                        for s in range(inh_lo[j], inh_hi[j]):
+                            tot += (states[cur, slot_word[s]] >> slot_shift[s]) & slot_mask[s]
+                            if tot >= inh_weight[j]:  # before a sum could wrap: each field < 2**63
+                                break
+                        if tot >= inh_weight[j]:
                             ok = False
                             break
                     if not ok:
                         continue
-                for j in range(inh_ptr[u], inh_ptr[u + 1]):
-                    tot = np.uint64(0)
-                    for s in range(inh_lo[j], inh_hi[j]):
-                        tot += (states[cur, slot_word[s]] >> slot_shift[s]) & slot_mask[s]
-                        if tot >= inh_weight[j]:  # before a sum could wrap: each field < 2**63
-                            break
-                    if tot >= inh_weight[j]:
-                        ok = False
-                        break
-                if not ok:
-                    continue
-                best = group_of[u]
-                cand[qb, nq] = u
-                nq += 1
+                    best = group_of[u]
+                    cand[qb, nq] = u
+                    nq += 1
             # fire each into a scratch row, hash it and prefetch its table entry
             made = True
             if parted:
@@ -440,9 +445,10 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
                 u = cand[qb, i]
                 for w in range(nwords):
                     scratch[qb, i, w] = states[cur, w]
-                for j in range(rst_ptr[u], rst_ptr[u + 1]):
-                    for s in range(rst_lo[j], rst_hi[j]):
-                        scratch[qb, i, slot_word[s]] &= ~(slot_mask[s] << slot_shift[s])
+                if resets:
+                    for j in range(rst_ptr[u], rst_ptr[u + 1]):
+                        for s in range(rst_lo[j], rst_hi[j]):
+                            scratch[qb, i, slot_word[s]] &= ~(slot_mask[s] << slot_shift[s])
                 for j in range(eff_ptr[u], eff_ptr[u + 1]):
                     # an increase or a decrease (the other is 0): no branch on which
                     w = np.int64(eff[j, 0])
