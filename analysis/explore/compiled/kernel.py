@@ -236,6 +236,17 @@ def _row_lin3(a, b, r, slot_word, slot_shift, slot_mask, own_r):
     return lin
 
 
+@njit(cache=True)
+def _undo(states, nwords, table, parent_arc, s0, n_states, rank, elems, e0, n_elems):
+    """Undo a node's rows ``s0 ..`` and table entries (newest first: the table is restored
+    exactly) and the ranks ``e0 ..`` it gave."""
+    for r in range(n_states - 1, s0 - 1, -1):
+        _unlink(states, nwords, table, r)
+        parent_arc[r + 1] = 0
+    for e in range(e0, n_elems):
+        rank[elems[e]] = -1
+
+
 @njit(cache=True, inline="always")
 def _read_back(cbits, w, cand, qb, nc):
     """Append the members of word *w* of bit set *cbits* to ``cand[qb, nc:]``,
@@ -555,15 +566,10 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
         if stop == 0 and limit_arcs >= 0 and n_arcs > limit_arcs:
             stop = LIMIT_ARCS
         if stop:
-            # undo this node: rows and table entries (newest first), arcs, ranks
-            for r in range(n_states - 1, s0 - 1, -1):
-                _unlink(states, nwords, table, r)
-                parent_arc[r + 1] = 0
+            _undo(states, nwords, table, parent_arc, s0, n_states, rank, elems, e0, n_elems)
             n_states = s0
             n_arcs = a0
             n_out = o0
-            for e in range(e0, n_elems):
-                rank[elems[e]] = -1
             n_elems = e0
             status = stop
             break

@@ -35,7 +35,7 @@ from numba import njit
 from numba.cpython.unsafe.numbers import trailing_zeros
 
 from .explore import CompiledExplorer
-from .kernel import BATCH, DONE, GROW, LIMIT_ARCS, LIMIT_NODES, OVERFLOW, _hash_row, _unlink
+from .kernel import BATCH, DONE, GROW, LIMIT_ARCS, LIMIT_NODES, OVERFLOW, _hash_row, _undo
 from .stubborn_deps import Dependencies, dependencies
 
 __all__ = ["StubbornExplorer", "stubborn_state_space", "why_not_stubborn", "MAX_SEEDS"]
@@ -375,14 +375,9 @@ def expand_stubborn(states, nwords, table, counts, out_start, parent_arc, arc_ds
         if stop == 0 and limit_arcs >= 0 and n_arcs > limit_arcs:
             stop = LIMIT_ARCS
         if stop:
-            # undo this node: rows and table entries (newest first), arcs, ranks
-            for r in range(n_states - 1, s0 - 1, -1):
-                _unlink(states, nwords, table, r)
-                parent_arc[r + 1] = 0
+            _undo(states, nwords, table, parent_arc, s0, n_states, rank, elems, e0, n_elems)
             n_states = s0
             n_arcs = a0
-            for e in range(e0, n_elems):
-                rank[elems[e]] = -1
             n_elems = e0
             status = stop
             break
