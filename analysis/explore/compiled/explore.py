@@ -10,8 +10,9 @@ whose expansion would pass ``max_nodes`` / ``max_arcs`` is undone),
 ``max_seconds``, a progress bar, and Ctrl-C between batches.
 
 What it stores: per node its packed row (``8 * nwords`` bytes), its first
-out arc and the arc that found it (8 bytes each), and a slot of the
-open-addressing table (4 bytes, at most 75 % full); per arc its target
+out arc and the arc that found it (8 bytes each), and its share of the
+open-addressing table (8-byte entries, a fingerprint and the node, at most
+75 % full and at least 37.5 % after a doubling: 10.7-21.3 bytes); per arc its target
 node and binding element (4 bytes each).  :class:`~.store.CompiledStore` and
 :class:`~.store.CompiledArcs` (in :mod:`.store`) give these to :class:`analysis.StateSpace` with the
 interface of the Python backend's store and arcs, mapping every node back
@@ -21,6 +22,7 @@ to a :class:`cpn.State` and every arc to a :class:`cpn.BindingElement`.
 from __future__ import annotations
 
 import time as _time
+import warnings
 
 import numpy as np
 
@@ -55,7 +57,7 @@ class CompiledExplorer:
         self.layout = Layout.for_counts(most).filled()
         rows = max(1024, 2 * U + 2)
         self.states = np.zeros((rows, self.layout.nwords), dtype=np.uint64)
-        self.table = _table(_pow2(rows * 2), self.layout.nwords)
+        self.table = _table(_pow2(rows * 2))
         self.out_start = np.zeros(rows + 2, dtype=np.int64)
         self.parent_arc = np.zeros(rows + 2, dtype=np.int64)
         arcs = max(4096, 2 * U)
@@ -223,8 +225,8 @@ class CompiledExplorer:
             self._rehash(_pow2((n + U + 1) * 2))
 
     def _rehash(self, size: int) -> None:
-        self.table = np.zeros((0, 1), dtype=np.uint64)  # let the old table go before the new one is made
-        table = _table(size, self.layout.nwords)
+        self.table = np.zeros(0, dtype=np.uint64)  # let the old table go before the new one is made
+        table = _table(size)
         K.rebuild_table(self.states, self.layout.nwords, int(self.counts[1]), table)
         self.table = table
 
@@ -287,7 +289,7 @@ class CompiledExplorer:
                 return "max_nodes"
             self._add_initial()
         # a limit no int64 store reaches is no limit (the kernel takes int64)
-        limit_nodes = -1 if max_nodes is None or max_nodes >= 1 << 62 else max_nodes
+        limit_nodes = K.MAX_NODES if max_nodes is None or max_nodes > K.MAX_NODES else max_nodes
         limit_arcs = -1 if max_arcs is None or max_arcs >= 1 << 62 else max_arcs
         deadline = None if max_seconds is None else t0 + max_seconds
         show_after = _progress_start(progress, t0)
@@ -311,6 +313,10 @@ class CompiledExplorer:
                     continue
                 if status == K.LIMIT_NODES:
                     stop_reason = "max_nodes"
+                    if limit_nodes == K.MAX_NODES and max_nodes != K.MAX_NODES:
+                        warnings.warn(f"the compiled backend stores at most {K.MAX_NODES:,} nodes (arcs name "
+                                      f"them in 32 bits): the state space is Partial", RuntimeWarning,
+                                      stacklevel=3)
                     break
                 if status == K.LIMIT_ARCS:
                     stop_reason = "max_arcs"
@@ -480,16 +486,15 @@ def _trigger_demands(u: Unfolding, triggers: tuple, pre_word: np.ndarray, pre_m:
     return rec, ptr, dem
 
 
-def _table(size: int, nwords: int) -> np.ndarray:
-    """An empty hash table of *size* entries (a row's words and its node),
-    on transparent huge pages where the system allows (fewer TLB misses on
-    its random reads), starting at a cache line (a large allocation starts
-    16 bytes into its page: an entry of 32 bytes would then span two lines
-    every other time)."""
-    width = nwords + 1
-    raw = np.zeros(size * width + 8, dtype=np.uint64)
+def _table(size: int) -> np.ndarray:
+    """An empty hash table of *size* entries (8 bytes each: a fingerprint of
+    the row and its node, see :func:`.kernel._entry`), on transparent huge
+    pages where the system allows (fewer TLB misses on its random reads),
+    starting at a cache line (a large allocation starts 16 bytes into its
+    page)."""
+    raw = np.zeros(size + 8, dtype=np.uint64)
     skip = (-raw.ctypes.data % 64) // 8
-    t = raw[skip:skip + size * width].reshape(size, width)
+    t = raw[skip:skip + size]
     if t.nbytes >= 1 << 22:
         _huge_pages(t)
     return t

@@ -5,9 +5,11 @@ unfolding) is a bit field of its own width inside one word (see
 :mod:`analysis.explore.compiled.layout`).  The kernel expands nodes breadth-first:
 for each unfolded transition of the first priority group with an enabled
 one, it checks the demand, fires into a scratch row, hashes the row and
-finds or adds it in an open-addressing table (linear probing; each entry
-holds the row's words and its node number, 0 = empty, so a look-up touches
-one place in memory).  Two nodes are in flight: the successors of the next
+finds or adds it in an open-addressing table (linear probing; an entry is
+one ``uint64``: the row hash's high 32 bits, a fingerprint, over its node
+number, 0 = empty; only an entry whose fingerprint matches has its node's
+row compared, so a look-up reads 8 bytes of the table and, when the row is
+there, one row).  Two nodes are in flight: the successors of the next
 node are made, and their table entries prefetched, before this node's are
 looked up, so that the table's memory reads overlap with work.  It stops at a node boundary when a buffer would
 overflow, a limit is reached or a count would not fit its field, and says
@@ -47,6 +49,8 @@ OVERFLOW = 5      # a count would not fit its field: info[0] is the slot
 _M1 = np.uint64(0xBF58476D1CE4E5B9)
 _M2 = np.uint64(0x94D049BB133111EB)
 _GOLD = np.uint64(0x9E3779B97F4A7C15)
+_LO = np.uint64(0xFFFFFFFF)  # an entry's node (its low 32 bits)
+MAX_NODES = (1 << 31) - 1    # the most nodes: arcs name them in int32, table entries in 32 bits
 
 
 # the intrinsic's name: mangled by the pointer type before LLVM's opaque pointers (LLVM 15)
@@ -54,17 +58,18 @@ _PREFETCH = "llvm.prefetch.p0" if llvm_version_info >= (15,) else "llvm.prefetch
 
 
 @intrinsic
-def _prefetch_row(typingctx, table, i):
-    """Prefetch ``table[i, 0]`` into the caches (LLVM's ``prefetch``: a hint
-    that neither waits for the memory nor can fault)."""
-    sig = types.void(table, i)
+def _prefetch_row(typingctx, a, i):
+    """Prefetch ``a[i, 0]`` (``a[i]`` of a 1-d array) into the caches (LLVM's
+    ``prefetch``: a hint that neither waits for the memory nor can fault)."""
+    sig = types.void(a, i)
 
     def codegen(context, builder, signature, args):
         aryty = signature.args[0]
         ary = context.make_array(aryty)(context, builder, args[0])
         zero = context.get_constant(types.intp, 0)
         idx = builder.zext(args[1], ir.IntType(64)) if args[1].type.width < 64 else args[1]
-        ptr = cgutils.get_item_pointer(context, builder, aryty, ary, [idx, zero], wraparound=False)
+        ptr = cgutils.get_item_pointer(context, builder, aryty, ary, [idx] + [zero] * (aryty.ndim - 1),
+                                       wraparound=False)
         i8p = ir.IntType(8).as_pointer()
         i32 = ir.IntType(32)
         fnty = ir.FunctionType(ir.VoidType(), [i8p, i32, i32, i32])
@@ -103,23 +108,41 @@ def _hash_row(states, r, nwords):
     return h
 
 
-@njit(cache=True)
-def find_packed(table, nwords, row):
-    """The node (from 1) whose packed row equals *row* (1-d), or 0."""
-    mask = np.uint64(len(table) - 1)
-    i = _hash_words(row, nwords) & mask
+@njit(cache=True, inline="always")
+def _entry(h, node):
+    """The table entry of node *node* (from 1) whose row hashes to *h*: the
+    hash's high 32 bits (a fingerprint) over the node, never 0."""
+    return (h >> np.uint64(32) << np.uint64(32)) | np.uint64(node)
+
+
+@njit(cache=True, inline="always")
+def _probe(table, tmask, h, states, rows, q, nwords):
+    """The position of row ``rows[q]`` in the table (an entry whose fingerprint
+    matches and whose node's row in *states* is equal), or of the empty entry
+    that ends its probe run; *h* is the row's hash."""
+    i = h & tmask
+    fp = h >> np.uint64(32)
     while True:
-        n = table[i, nwords]
-        if n == 0:
-            return 0
-        same = True
-        for w in range(nwords):
-            if table[i, w] != row[w]:
-                same = False
-                break
-        if same:
-            return np.int64(n)
-        i = (i + np.uint64(1)) & mask
+        e = table[i]
+        if e == 0:
+            return i
+        if e >> np.uint64(32) == fp:
+            r = np.int64(e & _LO) - 1
+            same = True
+            for w in range(nwords):
+                if states[r, w] != rows[q, w]:
+                    same = False
+                    break
+            if same:
+                return i
+        i = (i + np.uint64(1)) & tmask
+
+
+@njit(cache=True)
+def find_packed(table, states, nwords, row):
+    """The node (from 1) whose packed row equals *row* (a 1-row 2-d array), or 0."""
+    i = _probe(table, np.uint64(len(table) - 1), _hash_row(row, 0, nwords), states, row, 0, nwords)
+    return np.int64(table[i] & _LO)
 
 
 @njit(cache=True)
@@ -127,20 +150,19 @@ def rebuild_table(states, nwords, n_states, table):
     """Fill an empty *table* with rows ``0 .. n_states-1``."""
     mask = np.uint64(len(table) - 1)
     ahead = 16  # rows hashed and their entries prefetched before they are placed
-    pos = np.empty(ahead, dtype=np.uint64)
+    hs = np.empty(ahead, dtype=np.uint64)
     for r in range(min(ahead, n_states)):
-        pos[r] = _hash_row(states, r, nwords) & mask
-        _prefetch_row(table, pos[r])
+        hs[r] = _hash_row(states, r, nwords)
+        _prefetch_row(table, hs[r] & mask)
     for r in range(n_states):
-        i = pos[r % ahead]
+        h = hs[r % ahead]
         if r + ahead < n_states:
-            pos[r % ahead] = _hash_row(states, r + ahead, nwords) & mask
-            _prefetch_row(table, pos[r % ahead])
-        while table[i, nwords] != 0:
+            hs[r % ahead] = _hash_row(states, r + ahead, nwords)
+            _prefetch_row(table, hs[r % ahead] & mask)
+        i = h & mask
+        while table[i] != 0:
             i = (i + np.uint64(1)) & mask
-        for w in range(nwords):
-            table[i, w] = states[r, w]
-        table[i, nwords] = r + 1
+        table[i] = _entry(h, r + 1)
 
 
 @njit(cache=True)
@@ -148,9 +170,9 @@ def _unlink(states, nwords, table, r):
     """Empty the table entry of row *r* (the last one added in its probe run)."""
     mask = np.uint64(len(table) - 1)
     i = _hash_row(states, r, nwords) & mask
-    while table[i, nwords] != np.uint64(r + 1):
+    while table[i] & _LO != np.uint64(r + 1):
         i = (i + np.uint64(1)) & mask
-    table[i, nwords] = 0
+    table[i] = 0
 
 
 @njit(cache=True, inline="always")
@@ -182,27 +204,13 @@ def insert_rows(states, nwords, table, counts, rows, parent_arc):
     n_states = counts[1]
     added = 0
     for q in range(rows.shape[0]):
-        h = _hash_row(rows, q, nwords) & mask
-        found = False
-        while True:
-            n = table[h, nwords]
-            if n == 0:
-                break
-            same = True
-            for w in range(nwords):
-                if table[h, w] != rows[q, w]:
-                    same = False
-                    break
-            if same:
-                found = True
-                break
-            h = (h + np.uint64(1)) & mask
-        if found:
+        h = _hash_row(rows, q, nwords)
+        i = _probe(table, mask, h, states, rows, q, nwords)
+        if table[i] != 0:
             continue
         for w in range(nwords):
             states[n_states, w] = rows[q, w]
-            table[h, w] = rows[q, w]
-        table[h, nwords] = n_states + 1
+        table[i] = _entry(h, n_states + 1)
         parent_arc[n_states + 1] = 0
         n_states += 1
         added += 1
@@ -273,9 +281,9 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
     ``counts`` = [next node, states, arcs, elements]; ``out_start[k]`` is the
     first arc (0-based) of node *k*; ``parent_arc[k]`` the arc (from 1) that
     found node *k*; arcs store the target node and the binding element's rank
-    in order of first appearance (``rank[u]``, ``elems`` the inverse).  Each
-    table entry holds a stored row's words and, last, its node, so a look-up
-    reads one place in memory.
+    in order of first appearance (``rank[u]``, ``elems`` the inverse).  A
+    table entry is a fingerprint and a node (:func:`_entry`); the rows stay
+    in *states* only.
 
     Enabling: with *use_triggers*, only the unfolded transitions listed under
     a marked slot (``trig_u[trig_ptr[s]:trig_ptr[s+1]]``, each under one slot
@@ -486,8 +494,9 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
                         hs[qb, i] = np.uint64(o)
                         continue
                     own[qb, i] = 1
-                hs[qb, i] = _hash_row3(scratch, qb, i, nwords) & tmask
-                _prefetch_row(table, hs[qb, i])
+                h = _hash_row3(scratch, qb, i, nwords)
+                hs[qb, i] = h
+                _prefetch_row(table, h & tmask)
             if not made and ahead == 0:
                 status = OVERFLOW
                 break
@@ -528,29 +537,31 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
                     out_owner[n_out] = np.int64(h)
                     n_out += 1
                     dst = -n_out
+            p = h & tmask
+            fp = h >> np.uint64(32)
             while dst == 0:
-                n = table[h, nwords]
-                if n == 0:
+                e = table[p]
+                if e == 0:
                     break
-                same = True
-                for w in range(nwords):
-                    if table[h, w] != scratch[b, i, w]:
-                        same = False
+                if e >> np.uint64(32) == fp:
+                    r = np.int64(e & _LO) - 1
+                    same = True
+                    for w in range(nwords):
+                        if states[r, w] != scratch[b, i, w]:
+                            same = False
+                            break
+                    if same:
+                        dst = r + 1
                         break
-                if same:
-                    dst = np.int64(n)
-                    break
-                h = (h + np.uint64(1)) & tmask
+                p = (p + np.uint64(1)) & tmask
             if dst == 0:
                 if n_states == limit_nodes:
                     stop = LIMIT_NODES
                     break
                 r = n_states
                 for w in range(nwords):
-                    x = scratch[b, i, w]
-                    states[r, w] = x
-                    table[h, w] = x
-                table[h, nwords] = r + 1
+                    states[r, w] = scratch[b, i, w]
+                table[p] = _entry(h, r + 1)
                 n_states += 1
                 dst = r + 1
                 parent_arc[dst] = n_arcs + 1

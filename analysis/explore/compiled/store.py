@@ -69,7 +69,7 @@ class CompiledStore:
             return None
         row = np.zeros((1, self.layout.nwords), dtype=np.uint64)
         packing.pack_rows(counts.reshape(1, -1), row, self.layout.word, self.layout.shift)
-        n = int(K.find_packed(self._table, self.layout.nwords, row[0]))
+        n = int(K.find_packed(self._table, self.rows, self.layout.nwords, row))
         return n if 1 <= n <= len(self.rows) else None
 
     def count_bounds(self) -> tuple | None:

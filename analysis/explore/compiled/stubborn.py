@@ -35,7 +35,7 @@ from numba import njit
 from numba.cpython.unsafe.numbers import trailing_zeros
 
 from .explore import CompiledExplorer
-from .kernel import BATCH, DONE, GROW, LIMIT_ARCS, LIMIT_NODES, OVERFLOW, _hash_row, _undo
+from .kernel import BATCH, DONE, GROW, LIMIT_ARCS, LIMIT_NODES, OVERFLOW, _LO, _entry, _hash_row, _probe, _undo
 from .stubborn_deps import Dependencies, dependencies
 
 __all__ = ["StubbornExplorer", "stubborn_state_space", "why_not_stubborn", "MAX_SEEDS"]
@@ -196,19 +196,8 @@ def _fire(states, cur, r, u, nwords, rst_ptr, rst_lo, rst_hi, eff_ptr, eff_word,
 
 @njit(cache=True)
 def _lookup(states, r, nwords, table, h, tmask):
-    """The node of row *r* (hash slot *h*) in the table, or 0."""
-    while True:
-        n = table[h, nwords]
-        if n == 0:
-            return np.int64(0)
-        same = True
-        for w in range(nwords):
-            if table[h, w] != states[r, w]:
-                same = False
-                break
-        if same:
-            return np.int64(n)
-        h = (h + np.uint64(1)) & tmask
+    """The node of row *r* (hash *h*) in the table, or 0."""
+    return np.int64(table[_probe(table, tmask, h, states, states, r, nwords)] & _LO)
 
 
 @njit(cache=True)
@@ -309,7 +298,7 @@ def expand_stubborn(states, nwords, table, counts, out_start, parent_arc, arc_ds
                              eff_word, eff_add, eff_sub, eff_m, eff_slot, slot_word, slot_shift, slot_mask, info)
                 if stop:
                     break
-                hs[i] = _hash_row(states, n_states + i, nwords) & tmask
+                hs[i] = _hash_row(states, n_states + i, nwords)
             if stop or not (proviso and kind == 1):
                 break
             back = False
@@ -335,20 +324,8 @@ def expand_stubborn(states, nwords, table, counts, out_start, parent_arc, arc_ds
             u = fire[i]
             src = s0 + i
             h = hs[i]
-            dst = 0
-            while True:
-                n = table[h, nwords]
-                if n == 0:
-                    break
-                same = True
-                for w in range(nwords):
-                    if table[h, w] != states[src, w]:
-                        same = False
-                        break
-                if same:
-                    dst = np.int64(n)
-                    break
-                h = (h + np.uint64(1)) & tmask
+            p = _probe(table, tmask, h, states, states, src, nwords)
+            dst = np.int64(table[p] & _LO)
             if dst == 0:
                 if n_states == limit_nodes:
                     stop = LIMIT_NODES
@@ -357,9 +334,7 @@ def expand_stubborn(states, nwords, table, counts, out_start, parent_arc, arc_ds
                 if r != src:
                     for w in range(nwords):
                         states[r, w] = states[src, w]
-                for w in range(nwords):
-                    table[h, w] = states[r, w]
-                table[h, nwords] = r + 1
+                table[p] = _entry(h, r + 1)
                 n_states += 1
                 dst = r + 1
                 parent_arc[dst] = n_arcs + 1
