@@ -219,6 +219,7 @@ class BindingPlan:
     delay: Any                            # the transition delay (a number or a callable)
     timed_net: bool
     value_colour_sets: tuple[tuple[str, ColourSet | None], ...]   # what each variable's values lie in
+    num_places: int = 0                   # the net's places (a store key holds their ids, then the time)
 
     @property
     def matchers(self) -> tuple[Matcher, ...]:
@@ -348,6 +349,7 @@ def binding_plan(flat: FlatNet, ft: FlatTransition, globals_: dict[str, Var], ch
         delay=tr.delay,
         timed_net=timed_net,
         value_colour_sets=tuple(value_cs.items()),
+        num_places=len(places),
     )
 
 

@@ -15,9 +15,11 @@ One transition instance's functions, each chosen by a :class:`Mode`:
   firing, yielding ``(binding element, state)``;
 * ``explore(I, X, M, PK)`` (:attr:`Mode.EXPLORE`, untimed nets) is fused too
   and interns the written places through a state store's per-place
-  ``intern_counts(counts, hash) -> id`` functions *I*, with memos *X* of
-  (old id, values moved) -> new id for the places the plan marks ``memo``;
-  it yields ``((transition, values), successor key)``;
+  ``intern_counts(counts, hash) -> id`` functions *I*, with memos *X*
+  (:class:`PlaceMemo`: old id -> values moved -> new id) for the places the
+  plan marks ``memo``; it yields ``((transition, values), successor key)``,
+  the key written as one tuple display for a net of at most
+  :data:`KEY_TUPLE_PLACES` places;
 * ``prefix(M)`` (:attr:`Mode.PREFIX`, when the plan has
   :attr:`~cpn.binding_plan.BindingPlan.occurrence_enumerations`) is ``enum``
   cut before those trailing free variables that no guard or input arc uses:
@@ -54,6 +56,31 @@ from .state import BindingElement, State
 __all__ = ["Mode", "generate", "MEMO_LIMIT"]
 
 MEMO_LIMIT = 1 << 17  # entries of one place's memo in explore(); emptied when full
+KEY_TUPLE_PLACES = 32  # up to this many places, explore() writes the successor key as one tuple display
+
+
+class PlaceMemo(dict):
+    """One place's memo in ``explore()``: old id -> {values moved -> new id}.
+
+    The inner dict of the parent's id is looked up once per call, so an
+    occurrence looks its values up alone (no key tuple to build and hash);
+    :attr:`entries` counts the inner entries, and the memo is emptied when
+    they reach :data:`MEMO_LIMIT`, so that its memory stays bounded.
+
+    >>> m = PlaceMemo()
+    >>> m.setdefault(7, {})["a"] = 8; m.entries += 1
+    >>> m, m.entries
+    ({7: {'a': 8}}, 1)
+    """
+
+    __slots__ = ("entries",)
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.entries = 0
+
+
+_NO_MEMO: dict = {}  # the inner memo of an id not seen yet (never written)
 
 
 class Mode(enum.Enum):
@@ -79,7 +106,7 @@ def runtime_namespace() -> dict[str, Any]:
         "_code_out": code_out, "_IE": InscriptionError, "_CPNError": CPNError, "_MSType": MultiSet,
         "_TMSType": TimedMultiSet, "_onew": object.__new__, "_nonneg": nonneg, "_tnew": tuple.__new__,
         "_BE": BindingElement, "_State": State, "_T": None, "_hget": _token_memo.get, "_th": token_hash,
-        "_ihash": _items_hash,
+        "_ihash": _items_hash, "_NOM": _NO_MEMO,
     }
 
 
@@ -162,6 +189,23 @@ class _Emitter:
             return f"({val} not in {member} or {val}.__class__ is bool or {val}.__class__ is float)"
         return f"{val} not in {member}"
 
+    @property
+    def key_tuple(self) -> bool:
+        """explore() writes the successor key as one tuple display (a net of few places)."""
+        return 0 < self.plan.num_places <= KEY_TUPLE_PLACES
+
+    def key_slot(self, pidx: int) -> str:
+        """Where explore() puts the new id of written place *pidx*."""
+        return f"_K{pidx}" if self.key_tuple else f"K[{pidx}]"
+
+    def key_code(self) -> str:
+        """The successor key explore() yields: the parent's ids, the written places' new ones."""
+        if not self.key_tuple:
+            return "tuple(K)"
+        written = self.plan.written
+        ids = [f"_K{p}" if p in written else f"PK[{p}]" for p in range(self.plan.num_places)]
+        return "(" + ", ".join(ids + [f"PK[{self.plan.num_places}]"]) + ")"
+
     def delay_code(self, d: Any) -> str:
         if d is None:
             return "0"
@@ -195,7 +239,9 @@ class _Emitter:
             for pidx in sorted(plan.written):
                 self.emit(depth, f"_I{pidx} = I[{pidx}]")
             for pidx in sorted(plan.memo_places):
+                # this call's inner memo: the parent's id is the same for every occurrence
                 self.emit(depth, f"_X{pidx} = X[{pidx}]")
+                self.emit(depth, f"_Y{pidx} = _X{pidx}.get(PK[{pidx}], _NOM)")
         for inh in plan.inhibitors:
             p, w = inh.place, inh.weight
             self.emit(depth, f"if M[{p}]._d: return" if w == 1 else f"if M[{p}].size >= {w}: return")
@@ -220,7 +266,7 @@ class _Emitter:
         btuple = "(" + "".join(self.vname(v) + ", " for v in variables) + ")"
         if mode is Mode.EXPLORE:
             self.firing(depth, mode, evaluated)
-            self.emit(depth, f"yield (_T, {btuple}), tuple(K)")
+            self.emit(depth, f"yield (_T, {btuple}), {self.key_code()}")
         elif mode is Mode.SUCC:
             self.firing(depth, mode, evaluated)
             self.emit(depth, f"yield _tnew(_BE, (_T, {btuple})), _tnew(_State, (tuple(L), 0))")
@@ -376,7 +422,10 @@ class _Emitter:
                                  f"(_tdelay, {self.where!r}, 'the transition delay')")
             else:
                 self.emit(depth, f"_tdelay = {plan.delay!r}")
-        self.emit(depth, "K = list(PK)" if mode is Mode.EXPLORE else "L = list(M)")
+        if mode is not Mode.EXPLORE:
+            self.emit(depth, "L = list(M)")
+        elif not self.key_tuple:
+            self.emit(depth, "K = list(PK)")
         for eff in plan.effects:
             if not eff.pure_read:
                 self.place_update(eff, depth, mode, evaluated)
@@ -400,45 +449,9 @@ class _Emitter:
         pidx, timed = eff.place, eff.colour_set.timed
         memo = mode is Mode.EXPLORE and eff.memo
         given: dict[int, str] = {}  # output expressions evaluated for the memo key
+        mj = mk = mo = ""
         if memo:
-            # the new id of this place depends only on its old id and the token values
-            # the occurrence moves (an expression's value too): look it up before building
-            # the multiset
-            vals = []
-            hashable = True  # only values of patterns (tokens bound from places, or built of them)
-            for i, (_, term) in enumerate(eff.takes):
-                if isinstance(term, Pattern):
-                    vals.append(self.value_code(term))
-                    continue
-                r = evaluated.get((pidx, i))
-                if r is None:
-                    r = evaluated[(pidx, i)] = self.tmp("_r")
-                    self.emit(depth, f"{r} = {self.call_code(term)}")
-                vals.append(r)
-                hashable = False
-            for i, (_, term, _) in enumerate(eff.gives):
-                if isinstance(term, Pattern):
-                    vals.append(self.value_code(term))
-                    continue
-                r = given[i] = self.tmp("_r")
-                self.emit(depth, f"{r} = {self.call_code(term)}")
-                # its colours checked before the look-up, on every occurrence: a value that
-                # passes is one the memo's equality cannot confuse (no True for 1)
-                self.check_output(eff, r, depth)
-                vals.append(r)
-                hashable = False
-            mk, mj = self.tmp("_mk"), self.tmp("_mj")
-            self.emit(depth, f"{mk} = (PK[{pidx}], {''.join(v + ', ' for v in vals)})")
-            if hashable:
-                self.emit(depth, f"{mj} = _X{pidx}.get({mk})")
-            else:
-                # an expression's value that cannot be hashed is not a token: the code
-                # below says so as it would without the memo
-                self.emit(depth, "try:")
-                self.emit(depth + 1, f"{mj} = _X{pidx}.get({mk})")
-                self.emit(depth, "except TypeError:")
-                self.emit(depth + 1, f"{mj} = {mk} = None")
-            self.emit(depth, f"if {mj} is None:")
+            mj, mk, mo = self.memo_lookup(eff, depth, evaluated, given)
             depth += 1
         d, h = self.tmp("_d"), self.tmp("_h")
         if eff.reset:
@@ -457,16 +470,78 @@ class _Emitter:
             self.emit(depth, f"L[{pidx}] = {m}")
         elif memo:
             self.emit(depth, f"{mj} = _I{pidx}({d}, {h})")
-            self.emit(depth, f"if len(_X{pidx}) >= {MEMO_LIMIT}: _X{pidx}.clear()")
-            self.emit(depth, f"_X{pidx}[{mk}] = {mj}" if hashable else f"if {mk} is not None: _X{pidx}[{mk}] = {mj}")
-            self.emit(depth - 1, f"K[{pidx}] = {mj}")
+            self.memo_store(pidx, mj, mk, mo, depth)
+            self.emit(depth - 1, f"{self.key_slot(pidx)} = {mj}")
         elif mode is Mode.EXPLORE:
             # the store's place table interns the new contents: its id goes into the key
-            self.emit(depth, f"K[{pidx}] = _I{pidx}({d}, {h})")
+            self.emit(depth, f"{self.key_slot(pidx)} = _I{pidx}({d}, {h})")
         else:
             m = self.tmp("_ms")
             self.emit(depth, f"{m} = _onew(_MSType); {m}._d = {d}; {m}._h = {h}; {m}._n = None")
             self.emit(depth, f"L[{pidx}] = {m}")
+
+    def memo_lookup(self, eff: PlaceEffect, depth: int, evaluated: dict, given: dict) -> tuple[str, str, str]:
+        """explore()'s look-up of a memo place's new id, opening ``if <id> is None:`` (the
+        code that makes it goes inside); returns the names of the id, the inner key and the
+        flag that the key could be hashed (``""`` when it always can)."""
+        pidx = eff.place
+        # the new id of this place depends only on its old id and the token values
+        # the occurrence moves (an expression's value too): look it up before building
+        # the multiset
+        vals = []
+        hashable = True  # only values of patterns (tokens bound from places, or built of them)
+        for i, (_, term) in enumerate(eff.takes):
+            if isinstance(term, Pattern):
+                vals.append(self.value_code(term))
+                continue
+            r = evaluated.get((pidx, i))
+            if r is None:
+                r = evaluated[(pidx, i)] = self.tmp("_r")
+                self.emit(depth, f"{r} = {self.call_code(term)}")
+            vals.append(r)
+            hashable = False
+        for i, (_, term, _) in enumerate(eff.gives):
+            if isinstance(term, Pattern):
+                vals.append(self.value_code(term))
+                continue
+            r = given[i] = self.tmp("_r")
+            self.emit(depth, f"{r} = {self.call_code(term)}")
+            # its colours checked before the look-up, on every occurrence: a value that
+            # passes is one the memo's equality cannot confuse (no True for 1)
+            self.check_output(eff, r, depth)
+            vals.append(r)
+            hashable = False
+        mj = self.tmp("_mj")
+        # the inner key: the one value moved, else their tuple
+        key = vals[0] if len(vals) == 1 else "(" + "".join(v + ", " for v in vals) + ")"
+        mk = key
+        if len(vals) > 1 or not hashable:
+            mk = self.tmp("_mk")
+            self.emit(depth, f"{mk} = {key}")
+        mo = ""
+        if hashable:
+            self.emit(depth, f"{mj} = _Y{pidx}.get({mk})")
+        else:
+            # an expression's value that cannot be hashed is not a token: the code
+            # below says so as it would without the memo
+            mo = self.tmp("_mo")
+            self.emit(depth, "try:")
+            self.emit(depth + 1, f"{mj} = _Y{pidx}.get({mk}); {mo} = True")
+            self.emit(depth, "except TypeError:")
+            self.emit(depth + 1, f"{mj} = None; {mo} = False")
+        self.emit(depth, f"if {mj} is None:")
+        return mj, mk, mo
+
+    def memo_store(self, pidx: int, mj: str, mk: str, mo: str, depth: int) -> None:
+        """Keep the new id *mj* under key *mk* in this call's inner memo of place *pidx*,
+        emptying the place's memo when its entries reach :data:`MEMO_LIMIT`."""
+        if mo:
+            self.emit(depth, f"if {mo}:")
+            depth += 1
+        x, y = f"_X{pidx}", f"_Y{pidx}"
+        self.emit(depth, f"if {x}.entries >= {MEMO_LIMIT}: {x}.clear(); {x}.entries = 0; {y} = _NOM")
+        self.emit(depth, f"if {y} is _NOM: {y} = {x}[PK[{pidx}]] = {{}}")
+        self.emit(depth, f"{x}.entries += 1; {y}[{mk}] = {mj}")
 
     def takes(self, eff: PlaceEffect, d: str, h: str, depth: int, evaluated: dict) -> None:
         timed = eff.colour_set.timed

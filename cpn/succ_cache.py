@@ -15,8 +15,8 @@ that has them.  :class:`SuccessorCache` keeps it, per transition instance:
   delta) to the new id.
 
 The generated code keeps memos of its own (``explore(I, X, M, PK)``: per
-place, (old id, values moved) -> new id), which the cache holds too, one set
-per store.
+place, old id -> values moved -> new id, :class:`cpn.emit.PlaceMemo`), which
+the cache holds too, one set per store.
 
 A transition whose cache hits too rarely (fewer than a third of the first
 thousand look-ups) stops being cached, so a model whose input places rarely
@@ -29,6 +29,9 @@ from __future__ import annotations
 from functools import partial
 from operator import itemgetter
 from typing import Any
+
+from .emit import PlaceMemo
+from .multiset import token_hash
 
 __all__ = ["SuccessorCache"]
 
@@ -126,7 +129,7 @@ class SuccessorCache:
         """Transition instance *i*'s generated ``explore`` with this store's interners and its memos."""
         fn = self._direct[i]
         if fn is None:
-            memos = self.memos[i] = {p: {} for p in self._compiled[i].memo_places}
+            memos = self.memos[i] = {p: PlaceMemo() for p in self._compiled[i].memo_places}
             fn = self._direct[i] = partial(self._compiled[i].explore, self.store.interners, memos)
         return fn
 
@@ -154,8 +157,6 @@ class SuccessorCache:
 
     def _add(self, p: int, old: int, d: int) -> int:
         """The id of place *p*'s multiset *old* plus delta *d* (interned)."""
-        from .multiset import token_hash
-
         base = self.store.tables[p][old]
         counts = dict(base._d)
         h = base._h

@@ -158,7 +158,7 @@ class BreadthFirst:
                 return "predicate"
         arcs = self.arcs
         out_start, parent_arc = self.out_start, self.parent_arc
-        node, add, state = store.node, store.add, store.state
+        node, add, state = store.node_lookup(), store.add, store.state
         intern = arcs.intern
         ids = arcs._ids
         src_app, dst_app, bid_app = arcs.src.append, arcs.dst.append, arcs.bid.append

@@ -43,6 +43,7 @@ from __future__ import annotations
 
 import hashlib
 from array import array
+from operator import getitem as _getitem
 from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
@@ -171,12 +172,13 @@ class StateStore:
         classes (:func:`cpn.encoding.retyper`); :meth:`for_net` fills it in.
     """
 
-    __slots__ = ("tables", "interners", "_keys", "_index", "_retype")
+    __slots__ = ("tables", "interners", "_keys", "_index", "_retype", "_by_id")
 
     def __init__(self, places: int = 0, retype: Sequence[Callable[[Any], Any] | None] | None = None,
                  orders: Sequence[dict | None] | None = None) -> None:
         self.tables: list[PlaceTable] = []
         self.interners: list[Callable[[dict, int], int]] = []  # per place, its table's intern_counts
+        self._by_id: list[list] = []  # per place, its table's canonical multisets by id
         self._grow(places, orders)
         self._keys: list[tuple | None] = [None]  # node n's key; index 0 unused
         self._index: dict[tuple, int] = {}
@@ -198,6 +200,7 @@ class StateStore:
             t = PlaceTable(orders[i] if orders is not None and i < len(orders) else None)
             self.tables.append(t)
             self.interners.append(t.intern_counts)
+            self._by_id.append(t._objs)
 
     # -- keys and states ----------------------------------------------------
     def key(self, state: State, add: bool = False) -> tuple | None:
@@ -219,7 +222,7 @@ class StateStore:
 
     def marking(self, key: tuple) -> tuple:
         """The marking (tuple of canonical multisets) of *key*."""
-        return tuple([t._objs[j] for t, j in zip(self.tables, key[:-1])])
+        return tuple(map(_getitem, self._by_id, key))  # (map stops at the places: the time is left out)
 
     def state(self, key: tuple) -> State:
         """The state of *key*, made of the canonical multisets."""
@@ -256,6 +259,11 @@ class StateStore:
     def node(self, key: tuple) -> int | None:
         """The node of *key*, or ``None``."""
         return self._index.get(key)
+
+    def node_lookup(self) -> Callable[[tuple], int | None]:
+        """:meth:`node` as the index's own look-up, for an explorer's hot loop (no
+        Python call per arc); valid for the store's lifetime."""
+        return self._index.get
 
     def add(self, key: tuple) -> int:
         """Add the state of *key* (known to be absent) as the next node; returns it."""

@@ -183,6 +183,20 @@ def test_growing_counts_widen_the_fields(monkeypatch):
     assert_same(filled, co)
 
 
+def test_the_kernels_node_capacity_ends_a_run_partial_and_says_so(monkeypatch):
+    """Arcs name nodes in 32 bits: at the capacity the run stops, Partial, with a warning
+    (the capacity lowered here so that a small net reaches it)."""
+    from analysis.explore.compiled import kernel
+
+    net = growing_net()
+    want = state_space(net, backend="python", max_nodes=50)
+    monkeypatch.setattr(kernel, "MAX_NODES", 50)
+    with pytest.warns(RuntimeWarning, match="at most 50 nodes"):
+        co = state_space(net, backend="compiled")
+    assert co.status == "Partial" and co.num_nodes == 50
+    assert_same(want, co)
+
+
 def test_counts_past_the_kernel_fall_back_or_fail_clearly():
     top = cpn.Module("Huge")
     p = top.place("P", cpn.UNIT, init=[()])
