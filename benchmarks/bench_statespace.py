@@ -5,7 +5,8 @@
 
 For each model and each of our backends (``--backends``, default both: the
 Python backend and the compiled one, which the philosophers unfold for and
-LimitProtocol does not): CPU states/s (``time.process_time``; the compiled
+LimitProtocol does not): CPU states/s (``time.process_time``, the best of
+``--repeat`` runs, 3 by default, each on a net made afresh; the compiled
 backend after a short warm-up run, so that loading numba's cached kernels is
 not counted), and peak memory per stored state including arcs
 (``tracemalloc`` peak of a separate run, numpy's arrays included, divided by
@@ -111,13 +112,21 @@ def snakes_limit_protocol(limit: int = 3, packets: int = 6):
     return net
 
 
-def run_ours(net: cpn.Net, backend: str = "python") -> dict:
+def run_ours(make, backend: str = "python", repeat: int = 1) -> dict:
+    """Explore ``make()`` with *backend*: the best CPU time of *repeat* runs, each on a net
+    made afresh (this VM's speed varies by up to 1.5x from run to run), then a traced run."""
+    net = make()
     if backend == "compiled":
         state_space(net, backend="compiled", max_nodes=100, progress=False)  # warm-up: kernels loaded
-    gc.collect()
-    c0 = time.process_time()
-    ss = state_space(net, progress=False, backend=backend)
-    cpu = time.process_time() - c0
+    cpu = float("inf")
+    for i in range(repeat):
+        net = net if i == 0 else make()
+        gc.collect()
+        c0 = time.process_time()
+        ss = state_space(net, progress=False, backend=backend)
+        cpu = min(cpu, time.process_time() - c0)
+        if i + 1 < repeat:
+            del ss
     out = {"nodes": ss.num_nodes, "arcs": ss.num_arcs, "s": cpu, "rate": ss.num_nodes / cpu}
     if backend == "compiled":
         info = ss.backend_info
@@ -167,6 +176,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--n", type=int, nargs="*", default=[10, 12, 14])
     ap.add_argument("--snakes-seconds", type=float, default=120.0)
     ap.add_argument("--no-snakes", action="store_true")
+    ap.add_argument("--repeat", type=int, default=3, help="our runs per backend, the best CPU time kept")
     ap.add_argument("--no-limit-protocol", action="store_true")
     ap.add_argument("--profile", action="store_true", help="cProfile our run on the largest N")
     ap.add_argument("--backends", nargs="+", choices=("python", "compiled"), default=["python", "compiled"])
@@ -182,7 +192,7 @@ def main(argv: list[str] | None = None) -> int:
         row: dict = {"model": name}
         for backend in args.backends:
             try:
-                row[backend] = run_ours(make(), backend)
+                row[backend] = run_ours(make, backend, args.repeat)
             except cpn.CPNError as e:  # the compiled backend does not apply: it says why
                 row[backend] = {"skipped": str(e)}
                 continue

@@ -129,7 +129,9 @@ class SuccessorCache:
         """Transition instance *i*'s generated ``explore`` with this store's interners and its memos."""
         fn = self._direct[i]
         if fn is None:
-            memos = self.memos[i] = {p: PlaceMemo() for p in self._compiled[i].memo_places}
+            c = self._compiled[i]
+            # (a constant transition's explore keeps a flat old id -> new id per place)
+            memos = self.memos[i] = {p: PlaceMemo() if c.constant is None else {} for p in c.memo_places}
             fn = self._direct[i] = partial(self._compiled[i].explore, self.store.interners, memos)
         return fn
 

@@ -222,7 +222,7 @@ class StateStore:
 
     def marking(self, key: tuple) -> tuple:
         """The marking (tuple of canonical multisets) of *key*."""
-        return tuple(map(_getitem, self._by_id, key))  # (map stops at the places: the time is left out)
+        return tuple(map(_getitem, self._by_id, key[:-1]))  # (a key may name fewer places than the store has)
 
     def state(self, key: tuple) -> State:
         """The state of *key*, made of the canonical multisets."""

@@ -207,3 +207,13 @@ def test_condensation_in_store_terms_equals_net_condense(make, limit):
     net.__class__ = OwnCondense
     again = state_space(net, condense=True, max_nodes=limit)
     assert _graph(again) == _graph(ss)
+
+
+def test_a_key_of_fewer_places_than_the_store_has_gives_its_own_marking():
+    """The store grows to the longest state it is given; a shorter state's key keeps its width."""
+    m = cpn.ms(1)
+    store = StateStore(3)
+    short = store.key(cpn.State((m, m), 2.5), add=True)
+    assert store.marking(short) == (m, m)
+    store.key(cpn.State((m, m, m), 0), add=True)
+    assert store.marking(short) == (m, m) and store.state(short) == cpn.State((m, m), 2.5)

@@ -22,6 +22,8 @@ from typing import Any
 
 import numpy as np
 
+from cpn.errors import CPNError
+
 from ..compiled import kernel as K
 from ..compiled import packing
 from ..compiled.explore import CompiledExplorer
@@ -101,7 +103,9 @@ class CompiledPartitionWorker:
         batch = 64
         while int(ex.counts[0]) - 1 < end:
             t = _time.perf_counter()
-            status = ex._expand(-1, -1, min(batch, end - int(ex.counts[0]) + 1))
+            status = ex._expand(K.MAX_NODES, -1, min(batch, end - int(ex.counts[0]) + 1))
+            if status == K.LIMIT_NODES:
+                raise _capacity_error(self.index)
             if status == K.GROW:
                 ex._grow()
                 continue
@@ -160,6 +164,8 @@ class CompiledPartitionWorker:
                     re = np.zeros((len(rows), dst.nwords), dtype=np.uint64)
                     packing.repack(rows, len(rows), src.word, src.shift, src.mask, re, dst.word, dst.shift)
                     rows = re
+            if int(ex.counts[1]) + len(rows) > K.MAX_NODES:
+                raise _capacity_error(self.index)
             ex.reserve(len(rows))
             K.insert_rows(ex.states, ex.layout.nwords, ex.table, ex.counts, np.ascontiguousarray(rows),
                           ex.parent_arc)
@@ -249,3 +255,8 @@ class CompiledPartitionWorker:
 
     def ping(self) -> int:
         return self.index
+
+
+def _capacity_error(index: int) -> CPNError:
+    return CPNError(f"partition {index}: the compiled kernel stores at most {K.MAX_NODES:,} nodes per "
+                    f"partition (arcs and table entries name them in 32 bits); use more partitions")
