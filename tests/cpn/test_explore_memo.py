@@ -4,10 +4,11 @@ through a list (many), checked against the compiled backend."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
-import cpn
-from cpn import colours, var
+from cpn import pnml
 from analysis import state_space
 from cpn import emit
 from cpn.emit import PlaceMemo
@@ -32,39 +33,17 @@ def test_a_full_memo_is_emptied_and_the_space_is_unchanged(monkeypatch):
     assert any(m.entries > 0 for m in memos)
 
 
-def _padded_philosophers(n: int, extra: int) -> cpn.Net:
-    """:func:`models.classic.philosophers.coloured` with *extra* places no arc touches."""
-    PH = colours.index("PH", 1, n, label="ph")
-    p = var("p", PH)
-    top = cpn.Module("Padded")
-    for i in range(extra):
-        top.place(f"Idle{i}", colours.UNIT, init=[()])
-    think = top.place("Think", PH, init=PH.all())
-    has_left = top.place("HasLeft", PH)
-    eat = top.place("Eat", PH)
-    fork = top.place("Fork", PH, init=PH.all())
-    tl = top.transition("TakeLeft")
-    top.arc(think, tl, p)
-    top.arc(fork, tl, p)
-    top.arc(tl, has_left, p)
-    tr = top.transition("TakeRight")
-    top.arc(has_left, tr, p)
-    top.arc(fork, tr, lambda p: PH.succ(p))
-    top.arc(tr, eat, p)
-    rl = top.transition("Release")
-    top.arc(eat, rl, p)
-    top.arc(rl, think, p)
-    top.arc(rl, fork, lambda p: cpn.ms(p, PH.succ(p)))
-    return cpn.Net(top)
+MCC = Path(__file__).resolve().parents[1] / "data" / "mcc"  # copies of MCC files (tests/data/README.md)
 
 
-@pytest.mark.parametrize("extra", [0, 40])  # 4 places: one tuple display; 44: a key list
-def test_the_key_is_the_same_either_way(extra):
-    net = _padded_philosophers(5, extra)
-    assert (len(net.places) <= emit.KEY_TUPLE_PLACES) == (extra == 0)
-    py = state_space(net, backend="python")
-    co = state_space(_padded_philosophers(5, extra), backend="compiled")
-    assert (py.num_nodes, py.num_arcs) == (co.num_nodes, co.num_arcs) == (82, 265)
+@pytest.mark.parametrize("name", ["Philosophers-COL-000010",      # 5 places: one tuple display
+                                  "PermAdmissibility-COL-01"])   # 40 places: a key list
+def test_the_key_is_the_same_either_way(name):
+    net = pnml.load(MCC / name / "model.pnml")
+    few = len(net.places) <= emit.KEY_TUPLE_PLACES
+    py = state_space(net, backend="python", max_nodes=3000)
+    co = state_space(pnml.load(MCC / name / "model.pnml"), backend="compiled", max_nodes=3000)
+    assert (py.num_nodes, py.num_arcs) == (co.num_nodes, co.num_arcs)
     assert [py.state(k) for k in py.nodes()] == [co.state(k) for k in co.nodes()]
-    src = "\n".join(net._compiled[0].namespace["_src"])
-    assert ("K = list(PK)" in src) == (extra > 0)
+    generated = [c for c in net._compiled if c.constant is None]
+    assert generated and all(("K = list(PK)" in "\n".join(c.namespace["_src"])) != few for c in generated)
