@@ -14,6 +14,10 @@ from __future__ import annotations
 import time as _time
 from typing import Any
 
+from . import jit_cache
+
+jit_cache.check()  # before any kernel loads: a kernel inlining another file's function must not stay stale
+
 __all__ = ["available", "why_not", "compiled_state_space"]
 
 
