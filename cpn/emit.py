@@ -53,7 +53,7 @@ from .runtime import (
 )
 from .state import BindingElement, State
 
-__all__ = ["Mode", "generate", "MEMO_LIMIT"]
+__all__ = ["Mode", "generate", "MEMO_LIMIT", "KEY_TUPLE_PLACES", "PlaceMemo"]
 
 MEMO_LIMIT = 1 << 17  # entries of one place's memo in explore(); emptied when full
 KEY_TUPLE_PLACES = 32  # up to this many places, explore() writes the successor key as one tuple display

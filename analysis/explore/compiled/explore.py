@@ -288,7 +288,8 @@ class CompiledExplorer:
             if max_nodes == 0:
                 return "max_nodes"
             self._add_initial()
-        # a limit no int64 store reaches is no limit (the kernel takes int64)
+        # the kernel's capacity bounds the node limit (arcs name nodes in int32); a limit of
+        # arcs no int64 count reaches is no limit
         limit_nodes = K.MAX_NODES if max_nodes is None or max_nodes > K.MAX_NODES else max_nodes
         limit_arcs = -1 if max_arcs is None or max_arcs >= 1 << 62 else max_arcs
         deadline = None if max_seconds is None else t0 + max_seconds
