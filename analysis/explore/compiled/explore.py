@@ -98,11 +98,10 @@ class CompiledExplorer:
         d = u.eff_delta
         up = np.where(d > 0, d, 0).astype(np.uint64)
         down = np.where(d < 0, -d, 0).astype(np.uint64)
-        self._eff = (lay.word[u.eff_slot], up << sh, down << sh, lay.mask[u.eff_slot] << sh, u.eff_slot)
         self._tdem = _trigger_demands(u, self._triggers, *self._pre)
-        # the kernel reads an effect's word, increase, decrease and mask together: one row each
-        self._eff_rows = np.stack([a.astype(np.uint64) for a in self._eff[:4]], axis=1) if len(d) else \
-            np.zeros((0, 4), dtype=np.uint64)
+        # the kernels read an effect's word, increase, decrease and mask together: one row each
+        self._eff_rows = np.stack([lay.word[u.eff_slot].astype(np.uint64), up << sh, down << sh,
+                                   lay.mask[u.eff_slot] << sh], axis=1) if len(d) else np.zeros((0, 4), np.uint64)
 
     def tune_triggers(self, sample: int = 1 << 16) -> None:
         """Choose each unfolded transition's trigger slot (see :func:`_triggers`)

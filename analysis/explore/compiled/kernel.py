@@ -92,16 +92,9 @@ def _mix(h):
 
 
 @njit(cache=True, inline="always")
-def _hash_words(row, nwords):
-    h = np.uint64(nwords)
-    for w in range(nwords):
-        h = _mix((h ^ row[w]) * _GOLD + np.uint64(w))
-    return h
-
-
-@njit(cache=True, inline="always")
 def _hash_row(states, r, nwords):
-    """:func:`_hash_words` of ``states[r]``, without making a view (no reference counting)."""
+    """The hash of row ``states[r]`` (its words mixed in turn), indexed in place rather
+    than through a view (no reference counting)."""
     h = np.uint64(nwords)
     for w in range(nwords):
         h = _mix((h ^ states[r, w]) * _GOLD + np.uint64(w))
@@ -228,7 +221,7 @@ def unlink_rows(states, nwords, table, lo, hi):
 
 @njit(cache=True, inline="always")
 def _hash_row3(a, b, r, nwords):
-    """:func:`_hash_words` of ``a[b, r]`` (a 3-d buffer), without making a view."""
+    """:func:`_hash_row` of ``a[b, r]`` (a 3-d buffer), without making a view."""
     h = np.uint64(nwords)
     for w in range(nwords):
         h = _mix((h ^ a[b, r, w]) * _GOLD + np.uint64(w))

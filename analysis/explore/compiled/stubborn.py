@@ -172,38 +172,31 @@ def _close(seed, limit, k, states, cur, en_at, mem, tag, stack, found, conf_ptr,
 
 
 @njit(cache=True)
-def _fire(states, cur, r, u, nwords, rst_ptr, rst_lo, rst_hi, eff_ptr, eff_word, eff_add, eff_sub, eff_m,
-          eff_slot, slot_word, slot_shift, slot_mask, info):
-    """Row *r* := row *cur* after unfolded transition *u*; ``OVERFLOW`` (slot in ``info[0]``) or 0."""
+def _fire(states, cur, r, u, nwords, rst_ptr, rst_lo, rst_hi, eff_ptr, eff, eff_slot, slot_word, slot_shift,
+          slot_mask, info):
+    """Row *r* := row *cur* after unfolded transition *u*; ``OVERFLOW`` (slot in ``info[0]``) or 0.
+    Row *j* of *eff* is an effect's word, increase, decrease and mask, as :func:`.kernel.expand` reads it."""
     for w in range(nwords):
         states[r, w] = states[cur, w]
     for j in range(rst_ptr[u], rst_ptr[u + 1]):
         for s in range(rst_lo[j], rst_hi[j]):
             states[r, slot_word[s]] &= ~(slot_mask[s] << slot_shift[s])
     for j in range(eff_ptr[u], eff_ptr[u + 1]):
-        w = eff_word[j]
-        add = eff_add[j]
-        if add:
-            m = eff_m[j]
-            if states[r, w] & m > m - add:  # the field would pass its mask
-                info[0] = eff_slot[j]
-                return OVERFLOW
-            states[r, w] += add
-        else:
-            states[r, w] -= eff_sub[j]
+        w = np.int64(eff[j, 0])
+        add = eff[j, 1]
+        m = eff[j, 3]
+        x = states[r, w]
+        if x & m > m - add:  # the field would pass its mask (never when add is 0)
+            info[0] = eff_slot[j]
+            return OVERFLOW
+        states[r, w] = x + add - eff[j, 2]  # never below 0: the demand is there
     return 0
-
-
-@njit(cache=True)
-def _lookup(states, r, nwords, table, h, tmask):
-    """The node of row *r* (hash *h*) in the table, or 0."""
-    return np.int64(table[_probe(table, tmask, h, states, states, r, nwords)] & _LO)
 
 
 @njit(cache=True)
 def expand_stubborn(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bid, rank, elems,
                     pre_ptr, pre_word, pre_m, pre_t, pre_slot,
-                    eff_ptr, eff_word, eff_add, eff_sub, eff_m, eff_slot,
+                    eff_ptr, eff, eff_slot,
                     inh_ptr, inh_lo, inh_hi, inh_weight, rst_ptr, rst_lo, rst_hi,
                     slot_word, slot_shift, slot_mask, trig_ptr, trig_u, always_u, use_triggers,
                     conf_ptr, conf, inc_ptr, inc, ihc_ptr, ihc, seed_order, seed_rank, is_vis, vis,
@@ -295,7 +288,7 @@ def expand_stubborn(states, nwords, table, counts, out_start, parent_arc, arc_ds
         for rnd in range(2):
             for i in range(nf):
                 stop = _fire(states, cur, n_states + i, fire[i], nwords, rst_ptr, rst_lo, rst_hi, eff_ptr,
-                             eff_word, eff_add, eff_sub, eff_m, eff_slot, slot_word, slot_shift, slot_mask, info)
+                             eff, eff_slot, slot_word, slot_shift, slot_mask, info)
                 if stop:
                     break
                 hs[i] = _hash_row(states, n_states + i, nwords)
@@ -303,7 +296,7 @@ def expand_stubborn(states, nwords, table, counts, out_start, parent_arc, arc_ds
                 break
             back = False
             for i in range(nf):
-                n = _lookup(states, n_states + i, nwords, table, hs[i], tmask)
+                n = np.int64(table[_probe(table, tmask, hs[i], states, states, n_states + i, nwords)] & _LO)
                 if n != 0 and n <= k:
                     back = True
                     break
@@ -409,7 +402,7 @@ class StubbornExplorer(CompiledExplorer):
         return expand_stubborn(
             self.states, lay.nwords, self.table, self.counts, self.out_start, self.parent_arc,
             self.arc_dst, self.arc_bid, self.rank, self.elems,
-            u.pre_ptr, *self._pre, u.pre_slot, u.eff_ptr, *self._eff,
+            u.pre_ptr, *self._pre, u.pre_slot, u.eff_ptr, self._eff_rows, u.eff_slot,
             u.inh_ptr, u.inh_lo, u.inh_hi, self._inh_weight, u.rst_ptr, u.rst_lo, u.rst_hi,
             lay.word, lay.shift, lay.mask, *self._triggers,
             d.conf_ptr, d.conf, d.inc_ptr, d.inc, d.ihc_ptr, d.ihc, d.seed_order, d.seed_rank, d.is_vis, d.vis,
