@@ -724,7 +724,8 @@ class Simulator:
         state = self.state
         if until is not None and state.time > until:
             return 0, "until", None
-        m = state.marking
+        m = mk = state.marking  # mk, now: the state after the last finished step
+        now = state.time
         pc = self._pcache if self._pcache_marking is m else self._prefresh(m)
         ent, cnt, minrt, maxrt, active, tot = pc
         total = tot[0]
@@ -732,7 +733,9 @@ class Simulator:
         BE = BindingElement
         tnew = tuple.__new__
         first = self.steps
-        be = None
+        lj = -1  # the last step's transition instance and binding
+        lb = None
+        moved = False  # the clock moved on to *until*
         ok = False
         switch = self._switch_at
         insort = _insort
@@ -742,51 +745,72 @@ class Simulator:
                     reason = "switch"
                     break
                 if timed:
-                    now = state.time
                     if not active:
                         reason = "dead"
                         break
-                    t = min([minrt[j] for j in active])
+                    # Explicit loops: on lists this short, a comprehension or min() costs
+                    # several times the work it does.
+                    t = minrt[active[0]]
+                    for j in active:
+                        if minrt[j] < t:
+                            t = minrt[j]
                     if t < now:
                         t = now
                     if until is not None and t > until:
                         if until > now:
-                            state = state.replace(time=until)
+                            now = until
+                            moved = True
                         reason = "until"
                         break
-                    ready = [j for j in active if minrt[j] <= t]
-                    if ngroups > 1 and len(ready) > 1:
-                        best = min([prio[j] for j in ready])
-                        ready = [j for j in ready if prio[j] == best]
+                    best = None  # the highest priority (least number) ready at t
+                    if ngroups > 1:
+                        for j in active:
+                            if minrt[j] <= t and (best is None or prio[j] < best):
+                                best = prio[j]
                     # the bindings ready at t, counted; listed for the chosen instance only
                     # (all of an instance's prefixes are ready when its latest one is)
+                    ready = []
                     counts = []
-                    for j in ready:
-                        lst = ent[j]
-                        if len(lst) == 1 or maxrt[j] <= t:
-                            counts.append(len(lst) * mults[j])
-                        else:
-                            counts.append(sum([1 for _, rt in lst if rt <= t]) * mults[j])
+                    csum = 0
+                    for j in active:
+                        if minrt[j] <= t and (best is None or prio[j] == best):
+                            if maxrt[j] <= t:
+                                c = len(ent[j]) * mults[j]
+                            else:
+                                c = 0
+                                for _, rt in ent[j]:
+                                    if rt <= t:
+                                        c += 1
+                                c *= mults[j]
+                            ready.append(j)
+                            counts.append(c)
+                            csum += c
                     if by_transition or len(ready) == 1:
                         i = int(rnd() * len(ready))
                         j = ready[i]
                         k = int(rnd() * counts[i])
                     else:
-                        r = int(rnd() * sum(counts))
-                        for i, j in enumerate(ready):
-                            if r < counts[i]:
+                        r = int(rnd() * csum)
+                        i = 0
+                        for c in counts:
+                            if r < c:
                                 break
-                            r -= counts[i]
+                            r -= c
+                            i += 1
+                        j = ready[i]
                         k = r
                     lst = ent[j]
                     cb = combos[j]
                     if cb is not None:
-                        mu = mults[j]
-                        k, kc = divmod(k, mu)
-                    if len(lst) == 1 or maxrt[j] <= t:
+                        k, kc = divmod(k, mults[j])
+                    if maxrt[j] <= t:
                         b = lst[k][0]
-                    else:
-                        b = [b for b, rt in lst if rt <= t][k]
+                    else:  # the k-th of the ready prefixes
+                        for b, rt in lst:
+                            if rt <= t:
+                                if not k:
+                                    break
+                                k -= 1
                     if cb is not None:
                         b = b + cb[kc]
                 else:
@@ -833,35 +857,44 @@ class Simulator:
                     cnt[a] = c
                     total += c - old
                     if timed and lst:
+                        lo = hi = lst[0][1]
                         if len(lst) > 1:
-                            rts = [rt for _, rt in lst]
-                            minrt[a] = min(rts)
-                            maxrt[a] = max(rts)
-                        else:
-                            minrt[a] = maxrt[a] = lst[0][1]
+                            for _, rt in lst:
+                                if rt < lo:
+                                    lo = rt
+                                elif rt > hi:
+                                    hi = rt
+                        minrt[a] = lo
+                        maxrt[a] = hi
                     if not old:
                         if c:
                             insort(active, a)
                     elif not c:
                         active.remove(a)
-                state = tnew(State, (m, t))  # State(m, t), BindingElement(...) without their __new__
-                be = tnew(BE, (trs[j], b))
+                mk = m
+                now = t
+                lj = j
+                lb = b
                 done += 1
+                # the State and BindingElement objects only when someone looks
+                # (tuple.__new__: State(m, t), BindingElement(...) without their __new__)
                 if log is not None:
-                    log.append(LogEntry(first + done, t, be))
+                    log.append(LogEntry(first + done, t, tnew(BE, (trs[j], b))))
                 mons = triggers[j]
                 if mons:
-                    hit = _notify(mons, net, be, state)
+                    hit = _notify(mons, net, tnew(BE, (trs[j], b)), tnew(State, (m, t)))
                     if hit is not None:
                         reason, bp = "breakpoint", hit
                         break
             ok = True
         finally:
             tot[0] = total
+            if done or moved:
+                state = tnew(State, (mk, now))
             self.state = state
             self.steps = first + done
             self._done = self._offset + done
-            if be is not None:
-                self._last = be
+            if lj >= 0:
+                self._last = tnew(BE, (trs[lj], lb))
             self._pcache_marking = state.marking if ok else None
         return done, reason, bp

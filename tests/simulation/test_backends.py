@@ -111,6 +111,45 @@ def test_timed_python_path_is_the_reference(make):
     assert ra.time == rb.time
 
 
+def _timed_priority_net() -> cpn.Net:
+    """Timed, with three priorities, a free variable as a delay and instances whose
+    enabled prefixes become ready at different times (the Python path's ready-time
+    bookkeeping: earliest, latest, the k-th ready prefix)."""
+    INT = cpn.colours.integer("INT", timed=True)
+    D = cpn.colours.integer("D", 1, 5)
+    x, y, d = cpn.var("x", INT), cpn.var("y", INT), cpn.var("d", D)
+    top = cpn.Module("Top")
+    a = top.place("A", INT, init=[1, 2, 3, 4, 5])
+    b = top.place("B", INT)
+    go = top.transition("Go", delay=lambda d: d, variables=[d])
+    top.arc(a, go, x)
+    top.arc(go, b, x)
+    c = top.place("C", INT)
+    back = top.transition("Back", delay=2)
+    top.arc(b, back, x)
+    top.arc(back, a, x, delay=lambda x: x)
+    top.arc(back, c, x)
+    even = top.transition("Even", guard=lambda x: x % 2 == 0, priority=cpn.P_LOW)
+    top.arc(c, even, x)
+    swap = top.transition("Swap", guard=lambda x, y: x + y == 5, priority=cpn.P_HIGH, delay=1)
+    top.arc(a, swap, x)
+    top.arc(b, swap, y)
+    top.arc(swap, a, y)
+    top.arc(swap, b, x)
+    return cpn.Net(top, name="TimedPriorities")
+
+
+@pytest.mark.parametrize("policy", ["binding", "transition"])
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_timed_priorities_python_path_is_the_reference(policy, seed):
+    net = _timed_priority_net()
+    ref = _run(net, "reference", 400, seed=seed, policy=policy)
+    got = _run(net, "python", 400, seed=seed, policy=policy)
+    assert len(ref[1]) == 400
+    assert {e[2].transition.name.split("'")[1].split()[0] for e in ref[1]} == {"Go", "Even", "Back", "Swap"}
+    assert got[1] == ref[1] and got[0].state == ref[0].state and got[2] == ref[2]
+
+
 def test_timed_until_and_transition_policy():
     net = timed_protocol.net()
     for policy in ("binding", "transition"):
