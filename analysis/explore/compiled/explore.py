@@ -31,6 +31,7 @@ from cpn.unfold import Unfolding
 
 from . import kernel as K
 from . import packing
+from .buffers import Growable
 from .symmetry import canonical_rows, stabilisers
 from .layout import Layout
 from .store import CompiledArcs, CompiledStore
@@ -56,13 +57,15 @@ class CompiledExplorer:
         np.maximum.at(most, unfolding.eff_slot[up], unfolding.eff_delta[up])
         self.layout = Layout.for_counts(most).filled()
         rows = max(1024, 2 * U + 2)
-        self.states = np.zeros((rows, self.layout.nwords), dtype=np.uint64)
+        # the arrays that grow with the space: in place where they can (buffers.Growable)
+        self._bufs: dict[str, Growable] = {}
+        self._alloc("states", (rows, self.layout.nwords), np.uint64)
         self.table = _table(_pow2(rows * 2))
-        self.out_start = np.zeros(rows + 2, dtype=np.int64)
-        self.parent_arc = np.zeros(rows + 2, dtype=np.int64)
+        self._alloc("out_start", (rows + 2,), np.int64)
+        self._alloc("parent_arc", (rows + 2,), np.int64)
         arcs = max(4096, 2 * U)
-        self.arc_dst = np.zeros(arcs, dtype=np.int32)
-        self.arc_bid = np.zeros(arcs, dtype=np.int32)
+        self._alloc("arc_dst", (arcs,), np.int32)
+        self._alloc("arc_bid", (arcs,), np.int32)
         self.rank = np.full(max(1, U), -1, dtype=np.int32)
         self.elems = np.zeros(max(1, U), dtype=np.int32)
         self.counts = np.array([1, 0, 0, 0], dtype=np.int64)  # next node, states, arcs, elements
@@ -187,19 +190,34 @@ class CompiledExplorer:
         self.out_owner = np.zeros(self.out_rows.shape[0], dtype=np.int64)
 
     # -- growing ------------------------------------------------------------------
+    def _alloc(self, name: str, shape: tuple[int, ...], dtype: type) -> None:
+        """Attribute *name*: a zero array of *shape* that :meth:`_resize` can grow."""
+        self._bufs[name] = g = Growable(shape, dtype)
+        setattr(self, name, g.array)
+
+    def _resize(self, name: str, n: int) -> None:
+        """Give array *name* *n* rows, its first ones kept (in place when nothing
+        else holds a view of it)."""
+        buf = self._bufs[name]
+        setattr(self, name, None)  # this reference too must go for the memory to move
+        try:
+            buf.resize(n)
+        finally:
+            setattr(self, name, buf.array)  # the old one if it failed
+
     def _grow(self) -> None:
         U = self.u.num_transitions
         n, arcs = int(self.counts[1]), int(self.counts[2])
         need_rows = n + U + 2
         if need_rows > self.states.shape[0]:
             rows = max(2 * self.states.shape[0], need_rows)
-            self.states = _resized(self.states, rows)
-            self.out_start = _resized(self.out_start, rows + 2)
-            self.parent_arc = _resized(self.parent_arc, rows + 2)
+            self._resize("states", rows)
+            self._resize("out_start", rows + 2)
+            self._resize("parent_arc", rows + 2)
         if arcs + U > len(self.arc_dst):
             cap = max(2 * len(self.arc_dst), arcs + U)
-            self.arc_dst = _resized(self.arc_dst, cap)
-            self.arc_bid = _resized(self.arc_bid, cap)
+            self._resize("arc_dst", cap)
+            self._resize("arc_bid", cap)
         if (n + U + 1) * 4 > len(self.table) * 3:
             self._rehash(_pow2((n + U + 1) * 2))
         if self.nparts > 1 and int(self.out_n[0]) + U > self.out_rows.shape[0]:
@@ -217,9 +235,9 @@ class CompiledExplorer:
         n = int(self.counts[1]) + rows
         if n + U + 2 > self.states.shape[0]:
             cap = max(2 * self.states.shape[0], n + U + 2)
-            self.states = _resized(self.states, cap)
-            self.out_start = _resized(self.out_start, cap + 2)
-            self.parent_arc = _resized(self.parent_arc, cap + 2)
+            self._resize("states", cap)
+            self._resize("out_start", cap + 2)
+            self._resize("parent_arc", cap + 2)
         if (n + U + 1) * 4 > len(self.table) * 3:
             self._rehash(_pow2((n + U + 1) * 2))
 
@@ -253,9 +271,10 @@ class CompiledExplorer:
         (counted in :attr:`widenings` when a count outgrew its field)."""
         old = self.layout
         n = int(self.counts[1])
-        states = np.zeros((self.states.shape[0], new.nwords), dtype=np.uint64)
-        packing.repack(self.states, n, old.word, old.shift, old.mask, states, new.word, new.shift)
-        self.states = states
+        rows = self.states
+        self._alloc("states", (rows.shape[0], new.nwords), np.uint64)
+        packing.repack(rows, n, old.word, old.shift, old.mask, self.states, new.word, new.shift)
+        del rows
         if self.nparts > 1:
             out = np.zeros((self.out_rows.shape[0], new.nwords), dtype=np.uint64)
             packing.repack(self.out_rows, int(self.out_n[0]), old.word, old.shift, old.mask, out, new.word, new.shift)
@@ -371,8 +390,7 @@ class CompiledExplorer:
         k = self.num_expanded
         for name, size in (("states", n), ("out_start", k + 2), ("parent_arc", n + 1), ("arc_dst", a),
                            ("arc_bid", a)):
-            arr = getattr(self, name)
-            arr.resize((size,) + arr.shape[1:], refcheck=False)  # shrink in place: no copy at the peak
+            self._resize(name, size)  # shrunk in place: no copy at the peak
         labels = self.u.labels
         elements = [labels[i] for i in self.elems[:e].tolist()]
         arcs = CompiledArcs(self.arc_dst, self.arc_bid, elements, self.out_start)

@@ -1,0 +1,130 @@
+"""Arrays that grow in place: the compiled explorer's rows, node and arc arrays.
+
+A state space's arrays grow by doubling while it is explored.  Growing a numpy
+array means a new one and a copy of the old; on a virtual machine most of that
+cost is the kernel handing out and zeroing the new pages, so a run of a few
+million states spent about a tenth of its time in copies (SharedMemory-PT-000010,
+1.8 M states and 19 M arcs), and held the old and the new array at once at each
+doubling.
+
+A :class:`Growable` keeps its array in an anonymous private memory mapping and
+grows it with ``mremap`` (:meth:`mmap.mmap.resize`): the pages move to the
+larger mapping, nothing is copied, and the new part costs nothing until it is
+written.  That needs the mapping to have no other user: while a view of the
+array is alive elsewhere (a state space made from a partial run still reading
+it), or where ``mremap`` does not exist (macOS, Windows), it copies instead,
+as numpy would.  Large mappings are marked for transparent huge pages (fewer
+page faults and TLB misses).
+"""
+
+from __future__ import annotations
+
+import mmap
+import sys
+
+import numpy as np
+
+__all__ = ["Growable"]
+
+#: mappings from this many bytes (smaller arrays are plain numpy ones)
+MAP_FROM = 1 << 16
+#: huge pages asked for from this many bytes
+HUGE_FROM = 1 << 22
+
+_FLAGS = getattr(mmap, "MAP_PRIVATE", None), getattr(mmap, "MAP_ANONYMOUS", None)
+_CAN_MAP = None not in _FLAGS and sys.platform.startswith("linux")
+
+
+class Growable:
+    """A zero-filled numpy array (:attr:`array`) whose first axis can grow or
+    shrink, keeping its content.
+
+    The owner must drop its own references to :attr:`array` before
+    :meth:`resize` (an alias kept would only make it copy) and take the new
+    array it returns.
+
+    >>> g = Growable((10_000, 2), np.uint64)    # 160 kB: a mapping, on Linux
+    >>> g.array[3] = 7
+    >>> a = g.resize(100_000)
+    >>> a.shape, int(a[3, 1]), int(a[99_999, 0]), g.copies == (0 if g.mapped else 1)
+    ((100000, 2), 7, 0, True)
+    >>> keep = a[:2]          # a view alive elsewhere: the next resize copies
+    >>> del a
+    >>> b = g.resize(200_000)
+    >>> int(b[3, 0]), keep.shape, g.copies == (1 if g.mapped else 2)
+    (7, (2, 2), True)
+    >>> del b
+    >>> g.resize(10).shape
+    (10, 2)
+    """
+
+    __slots__ = ("array", "dtype", "row", "copies", "copied_bytes", "_mm")
+
+    def __init__(self, shape: tuple[int, ...], dtype: type | np.dtype) -> None:
+        self.dtype = np.dtype(dtype)
+        self.row = tuple(shape[1:])
+        #: resizes that copied (a small array, or a mapping that could not move), and their bytes
+        self.copies = 0
+        self.copied_bytes = 0
+        self._mm: mmap.mmap | None = None
+        self.array = self._new(shape[0])
+
+    @property
+    def mapped(self) -> bool:
+        """Whether the array lives in a mapping that ``mremap`` can grow."""
+        return self._mm is not None
+
+    def _row_bytes(self) -> int:
+        return self.dtype.itemsize * int(np.prod(self.row, dtype=np.int64))
+
+    def _view(self, mm: mmap.mmap, n: int) -> np.ndarray:
+        count = n * int(np.prod(self.row, dtype=np.int64))
+        return np.frombuffer(mm, dtype=self.dtype, count=count).reshape((n,) + self.row)
+
+    def _fresh(self, n: int) -> tuple[mmap.mmap | None, np.ndarray]:
+        """A new zero array of *n* rows, in a new mapping when it is large."""
+        nbytes = n * self._row_bytes()
+        if not _CAN_MAP or nbytes < MAP_FROM:
+            return None, np.zeros((n,) + self.row, dtype=self.dtype)
+        mm = mmap.mmap(-1, nbytes, flags=_FLAGS[0] | _FLAGS[1])
+        _huge(mm, nbytes)
+        return mm, self._view(mm, n)
+
+    def _new(self, n: int) -> np.ndarray:
+        self._mm, a = self._fresh(n)
+        return a
+
+    def resize(self, n: int) -> np.ndarray:
+        """The array with *n* rows: the first ones kept, new ones zero."""
+        old = self.array
+        m = old.shape[0]
+        if n == m:
+            return old
+        mm = self._mm
+        if mm is not None and n * self._row_bytes() >= MAP_FROM:
+            self.array = None  # type: ignore[assignment]
+            del old  # the mapping moves only when no view of it is left
+            try:
+                mm.resize(n * self._row_bytes())
+            except (BufferError, OSError, SystemError, ValueError):
+                self.array = old = self._view(mm, m)  # still in use, or no mremap here: copy
+            else:
+                _huge(mm, n * self._row_bytes())
+                self.array = self._view(mm, n)
+                return self.array
+        new_mm, new = self._fresh(n)  # the old mapping lives on as long as its views do
+        k = min(m, n)
+        new[:k] = old[:k]
+        self._mm, self.array = new_mm, new
+        self.copies += 1
+        self.copied_bytes += k * self._row_bytes()
+        return new
+
+
+def _huge(mm: mmap.mmap, nbytes: int) -> None:
+    """Ask for transparent huge pages on a large mapping (an optimisation only)."""
+    if nbytes >= HUGE_FROM and hasattr(mmap, "MADV_HUGEPAGE"):
+        try:
+            mm.madvise(mmap.MADV_HUGEPAGE)
+        except OSError:  # a kernel without transparent huge pages
+            pass

@@ -1,0 +1,75 @@
+"""The compiled explorer's growable arrays (analysis.explore.compiled.buffers): content kept
+across growing and shrinking, views alive elsewhere left intact, and an exploration that grows
+its arrays in place rather than by copies once they are large."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from analysis.explore.compiled.buffers import MAP_FROM, Growable
+
+MCC = Path(__file__).resolve().parents[3] / "shared" / "reference" / "mcc"
+LINUX = sys.platform.startswith("linux")
+
+
+@pytest.mark.parametrize("shape, dtype", [((3000,), np.int32), ((5000, 3), np.uint64), ((10,), np.int64)])
+def test_growing_and_shrinking_keep_the_first_rows_and_zero_the_new(shape, dtype):
+    g = Growable(shape, dtype)
+    rng = np.random.default_rng(1)
+    data = rng.integers(0, 1 << 30, size=shape).astype(dtype)
+    g.array[...] = data
+    n = prev = shape[0]
+    for size in (2 * n, 7 * n, 64 * n + 5):
+        a = g.resize(size)
+        assert a.shape == (size,) + shape[1:] and a.dtype == dtype
+        assert np.array_equal(a[:n], data)
+        assert (a[n:prev] == 3).all() and not a[prev:].any()
+        a[prev:] = 3  # rows written beyond the data ...
+        prev = size
+        del a
+    a = g.resize(n // 2)  # ... and a shrink keeps the first rows
+    assert np.array_equal(a, data[: n // 2])
+    del a
+    a = g.resize(n)  # growing again: the rows given up come back as zeros
+    assert np.array_equal(a[: n // 2], data[: n // 2]) and not a[n // 2:].any()
+
+
+def test_a_view_alive_elsewhere_keeps_its_memory_and_the_array_copies():
+    g = Growable((MAP_FROM,), np.uint8)
+    g.array[:] = 9
+    outside = g.array[:100]  # a state space of a partial run reading the rows
+    before = g.copies
+    a = g.resize(4 * MAP_FROM)
+    assert g.copies == before + 1  # the mapping could not move under the view
+    a[:] = 1
+    assert (outside == 9).all()  # the view still reads its own, valid memory
+    del a
+    b = g.resize(8 * MAP_FROM)  # no view of the new mapping: in place where mremap exists
+    assert g.copies == before + 1 + (0 if g.mapped else 1)
+    assert (b[: 4 * MAP_FROM] == 1).all() and not b[4 * MAP_FROM:].any()
+
+
+@pytest.mark.skipif(not LINUX, reason="mremap (in-place growth) is Linux's")
+def test_an_exploration_grows_its_arrays_in_place_once_they_are_large():
+    from cpn import pnml
+    from cpn.unfold import unfold
+    from analysis.explore.compiled.explore import CompiledExplorer
+
+    net = pnml.load(MCC / "Philosophers-PT-000010" / "model.pnml")
+    ex = CompiledExplorer(unfold(net))
+    sizes = {name: buf.array.shape[0] for name, buf in ex._bufs.items()}
+    assert ex.run(progress=False) is None
+    assert ex.num_nodes == 59_049  # the published figure (expected.json)
+    for name, buf in ex._bufs.items():
+        assert buf.mapped, name
+        assert buf.array.shape[0] >= 16 * sizes[name], name  # at least four doublings ...
+        # ... and only the small array's were copies (geometric: below 2 * MAP_FROM bytes in all)
+        assert buf.copied_bytes < 2 * MAP_FROM < buf.array.nbytes, (name, buf.copied_bytes)
+    before = {name: buf.copied_bytes for name, buf in ex._bufs.items()}
+    store, arcs, out_start, parent = ex.result()  # shrunk in place: no copy either
+    assert {name: buf.copied_bytes for name, buf in ex._bufs.items()} == before
+    assert len(out_start) == ex.num_expanded + 2 == 59_051 and store.rows.shape[0] == 59_049
