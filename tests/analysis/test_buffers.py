@@ -54,11 +54,13 @@ def test_a_view_alive_elsewhere_keeps_its_memory_and_the_array_copies():
 
 
 @pytest.mark.skipif(not LINUX, reason="mremap (in-place growth) is Linux's")
-def test_an_exploration_grows_its_arrays_in_place_once_they_are_large():
+def test_an_exploration_grows_its_arrays_in_place_once_they_are_large(monkeypatch):
+    from analysis.explore.compiled import buffers
     from cpn import pnml
     from cpn.unfold import unfold
     from analysis.explore.compiled.explore import CompiledExplorer
 
+    monkeypatch.setattr(buffers, "MAP_FROM", 1 << 16)  # mappings from 64 kB: this net's arrays grow past it
     net = pnml.load(MCC / "Philosophers-PT-000010" / "model.pnml")
     ex = CompiledExplorer(unfold(net))
     sizes = {name: buf.array.shape[0] for name, buf in ex._bufs.items()}
@@ -68,7 +70,7 @@ def test_an_exploration_grows_its_arrays_in_place_once_they_are_large():
         assert buf.mapped, name
         assert buf.array.shape[0] >= 16 * sizes[name], name  # at least four doublings ...
         # ... and only the small array's were copies (geometric: below 2 * MAP_FROM bytes in all)
-        assert buf.copied_bytes < 2 * MAP_FROM < buf.array.nbytes, (name, buf.copied_bytes)
+        assert buf.copied_bytes < 2 * buffers.MAP_FROM < buf.array.nbytes, (name, buf.copied_bytes)
     before = {name: buf.copied_bytes for name, buf in ex._bufs.items()}
     store, arcs, out_start, parent = ex.result()  # shrunk in place: no copy either
     assert {name: buf.copied_bytes for name, buf in ex._bufs.items()} == before

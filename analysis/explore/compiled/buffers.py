@@ -26,8 +26,10 @@ import numpy as np
 
 __all__ = ["Growable"]
 
-#: mappings from this many bytes (smaller arrays are plain numpy ones)
-MAP_FROM = 1 << 16
+#: mappings from this many bytes (smaller arrays are plain numpy ones: their copies cost
+#: little, and the allocator reuses their memory from run to run, where a new mapping
+#: is new pages)
+MAP_FROM = 1 << 22
 #: huge pages asked for from this many bytes
 HUGE_FROM = 1 << 22
 
@@ -43,14 +45,14 @@ class Growable:
     :meth:`resize` (an alias kept would only make it copy) and take the new
     array it returns.
 
-    >>> g = Growable((10_000, 2), np.uint64)    # 160 kB: a mapping, on Linux
+    >>> g = Growable((300_000, 2), np.uint64)    # 4.8 MB: a mapping, on Linux
     >>> g.array[3] = 7
-    >>> a = g.resize(100_000)
-    >>> a.shape, int(a[3, 1]), int(a[99_999, 0]), g.copies == (0 if g.mapped else 1)
-    ((100000, 2), 7, 0, True)
+    >>> a = g.resize(1_000_000)
+    >>> a.shape, int(a[3, 1]), int(a[999_999, 0]), g.copies == (0 if g.mapped else 1)
+    ((1000000, 2), 7, 0, True)
     >>> keep = a[:2]          # a view alive elsewhere: the next resize copies
     >>> del a
-    >>> b = g.resize(200_000)
+    >>> b = g.resize(2_000_000)
     >>> int(b[3, 0]), keep.shape, g.copies == (1 if g.mapped else 2)
     (7, (2, 2), True)
     >>> del b
@@ -100,25 +102,42 @@ class Growable:
         m = old.shape[0]
         if n == m:
             return old
+        rb = self._row_bytes()
         mm = self._mm
-        if mm is not None and n * self._row_bytes() >= MAP_FROM:
-            self.array = None  # type: ignore[assignment]
-            del old  # the mapping moves only when no view of it is left
-            try:
-                mm.resize(n * self._row_bytes())
-            except (BufferError, OSError, SystemError, ValueError):
-                self.array = old = self._view(mm, m)  # still in use, or no mremap here: copy
-            else:
-                _huge(mm, n * self._row_bytes())
-                self.array = self._view(mm, n)
-                return self.array
-        new_mm, new = self._fresh(n)  # the old mapping lives on as long as its views do
-        k = min(m, n)
-        new[:k] = old[:k]
-        self._mm, self.array = new_mm, new
-        self.copies += 1
-        self.copied_bytes += k * self._row_bytes()
-        return new
+        self.array = None  # type: ignore[assignment]
+        try:
+            if mm is not None:
+                del old  # the mapping moves only when no view of it is left
+                if n < m:  # rows given up must come back as zeros: clear them up to the page's end
+                    lo = n * rb
+                    hi = min(m * rb, -(-lo // mmap.PAGESIZE) * mmap.PAGESIZE)
+                    mm[lo:hi] = bytes(hi - lo)
+                try:
+                    mm.resize(n * rb)
+                except (BufferError, OSError, SystemError, ValueError):
+                    old = self._view(mm, m)  # still in use, or no mremap here: copied below
+                else:
+                    _huge(mm, n * rb)
+                    self.array = self._view(mm, n)
+                    return self.array
+            elif n * rb < MAP_FROM or n < m:
+                try:
+                    old.resize((n,) + self.row)  # numpy's realloc; refused while a view is alive
+                except ValueError:
+                    pass
+                else:
+                    self.array = old
+                    return old
+            new_mm, new = self._fresh(n)  # an old mapping lives on as long as its views do
+            k = min(m, n)
+            new[:k] = old[:k]
+            self._mm, self.array = new_mm, new
+            self.copies += 1
+            self.copied_bytes += k * rb
+            return new
+        finally:
+            if self.array is None:  # failed (no memory): the array as it was
+                self.array = old if mm is None else self._view(mm, m)
 
 
 def _huge(mm: mmap.mmap, nbytes: int) -> None:
