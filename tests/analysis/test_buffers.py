@@ -12,7 +12,7 @@ import pytest
 
 from analysis.explore.compiled.buffers import MAP_FROM, Growable
 
-MCC = Path(__file__).resolve().parents[3] / "shared" / "reference" / "mcc"
+MCC = Path(__file__).resolve().parents[1] / "data" / "mcc"
 LINUX = sys.platform.startswith("linux")
 
 
@@ -51,6 +51,53 @@ def test_a_view_alive_elsewhere_keeps_its_memory_and_the_array_copies():
     b = g.resize(8 * MAP_FROM)  # no view of the new mapping: in place where mremap exists
     assert g.copies == before + 1 + (0 if g.mapped else 1)
     assert (b[: 4 * MAP_FROM] == 1).all() and not b[4 * MAP_FROM:].any()
+
+
+def test_a_shrink_leaves_a_view_alive_elsewhere_intact_and_regrown_rows_are_zero():
+    rows = MAP_FROM // 8 + 1000  # a mapping (on Linux), of int64 rows
+    g = Growable((rows,), np.int64)
+    g.array[:] = np.arange(1, rows + 1)
+    view = g.array[: rows // 2]
+    a = g.resize(rows // 3)  # cannot move under the view: copied
+    assert np.array_equal(view, np.arange(1, rows // 2 + 1))  # not a row of the view zeroed
+    assert np.array_equal(a, np.arange(1, rows // 3 + 1))
+    del view, a
+    n = rows // 3 - 7  # a shrink in place to a size inside a page, then a growth past it
+    g.resize(n)
+    b = g.resize(rows)
+    assert np.array_equal(b[:n], np.arange(1, n + 1)) and not b[n:].any()
+
+
+def test_a_growth_that_fails_half_way_leaves_an_explorer_that_can_go_on(monkeypatch):
+    """An allocation that fails after some of the arrays grew (out of memory) leaves them
+    of different sizes: the kernel must go by the least room, and the next growth mend it."""
+    from cpn import pnml
+    from cpn.unfold import unfold
+    from analysis.explore.compiled import buffers
+    from analysis.explore.compiled.explore import CompiledExplorer
+
+    net = pnml.load(MCC / "Philosophers-PT-000010" / "model.pnml")
+    ex = CompiledExplorer(unfold(net))
+    real = buffers.Growable.resize
+    calls = {"n": 0}
+
+    def flaky(self, n):
+        calls["n"] += 1
+        if calls["n"] == 2:  # the second array of the first growth
+            raise MemoryError("no room (test)")
+        return real(self, n)
+
+    monkeypatch.setattr(buffers.Growable, "resize", flaky)
+    with pytest.raises(MemoryError):
+        ex.run(progress=False)
+    sizes = {name: getattr(ex, name).shape[0] for name in ex._bufs}
+    assert len(set(sizes.values())) > 1  # grown unevenly
+    assert ex.run(progress=False) is None  # goes on where it stopped
+    ref = CompiledExplorer(unfold(net))
+    ref.run(progress=False)
+    assert ex.num_nodes == ref.num_nodes == 59_049 and ex.num_arcs == ref.num_arcs
+    n, a = ex.num_nodes, ex.num_arcs
+    assert np.array_equal(ex.states[:n], ref.states[:n]) and np.array_equal(ex.arc_dst[:a], ref.arc_dst[:a])
 
 
 @pytest.mark.skipif(not LINUX, reason="mremap (in-place growth) is Linux's")

@@ -19,6 +19,7 @@ page faults and TLB misses).
 
 from __future__ import annotations
 
+import errno
 import mmap
 import sys
 
@@ -35,6 +36,9 @@ HUGE_FROM = 1 << 22
 
 _FLAGS = getattr(mmap, "MAP_PRIVATE", None), getattr(mmap, "MAP_ANONYMOUS", None)
 _CAN_MAP = None not in _FLAGS and sys.platform.startswith("linux")
+# numpy's resize refuses while a view or an alias is alive -- except, on Python 3.14,
+# before numpy 2.4, for an alias in a function's locals (numpy issue 30265): copy there
+_REALLOC_SAFE = sys.version_info < (3, 14) or tuple(int(x) for x in np.__version__.split(".")[:2]) >= (2, 4)
 
 
 class Growable:
@@ -88,7 +92,12 @@ class Growable:
         nbytes = n * self._row_bytes()
         if not _CAN_MAP or nbytes < MAP_FROM:
             return None, np.zeros((n,) + self.row, dtype=self.dtype)
-        mm = mmap.mmap(-1, nbytes, flags=_FLAGS[0] | _FLAGS[1])
+        try:
+            mm = mmap.mmap(-1, nbytes, flags=_FLAGS[0] | _FLAGS[1])
+        except OSError as e:
+            if e.errno == errno.ENOMEM:
+                raise MemoryError(f"cannot allocate {nbytes:,} bytes for the state space's arrays") from e
+            raise
         _huge(mm, nbytes)
         return mm, self._view(mm, n)
 
@@ -108,19 +117,21 @@ class Growable:
         try:
             if mm is not None:
                 del old  # the mapping moves only when no view of it is left
-                if n < m:  # rows given up must come back as zeros: clear them up to the page's end
-                    lo = n * rb
-                    hi = min(m * rb, -(-lo // mmap.PAGESIZE) * mmap.PAGESIZE)
-                    mm[lo:hi] = bytes(hi - lo)
                 try:
                     mm.resize(n * rb)
                 except (BufferError, OSError, SystemError, ValueError):
                     old = self._view(mm, m)  # still in use, or no mremap here: copied below
                 else:
-                    _huge(mm, n * rb)
+                    if n > m:
+                        # the new pages are zero, but the last old page may keep rows an
+                        # earlier shrink gave up: zero them to that page's end
+                        lo = m * rb
+                        hi = min(n * rb, -(-lo // mmap.PAGESIZE) * mmap.PAGESIZE)
+                        mm[lo:hi] = bytes(hi - lo)
+                        _huge(mm, n * rb)
                     self.array = self._view(mm, n)
                     return self.array
-            elif n * rb < MAP_FROM or n < m:
+            elif _REALLOC_SAFE and (n * rb < MAP_FROM or n < m):
                 try:
                     old.resize((n,) + self.row)  # numpy's realloc; refused while a view is alive
                 except ValueError:
@@ -136,8 +147,8 @@ class Growable:
             self.copied_bytes += k * rb
             return new
         finally:
-            if self.array is None:  # failed (no memory): the array as it was
-                self.array = old if mm is None else self._view(mm, m)
+            if self.array is None:  # failed (no memory, an interrupt): the array as it was
+                self.array = old if mm is None else self._view(mm, min(m, len(mm) // rb))
 
 
 def _huge(mm: mmap.mmap, nbytes: int) -> None:

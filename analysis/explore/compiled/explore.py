@@ -205,19 +205,25 @@ class CompiledExplorer:
         finally:
             setattr(self, name, buf.array)  # the old one if it failed
 
+    def _room_for(self, rows: int) -> None:
+        """Rows (and their node arrays) for *rows* nodes: doubled when they are too few."""
+        cap = min(self.states.shape[0], len(self.out_start) - 2, len(self.parent_arc) - 2)
+        if rows > cap:
+            cap = max(2 * cap, rows)
+            for name, size in (("states", cap), ("out_start", cap + 2), ("parent_arc", cap + 2)):
+                if getattr(self, name).shape[0] < size:  # (one may have grown in a growth that failed)
+                    self._resize(name, size)
+
     def _grow(self) -> None:
         U = self.u.num_transitions
         n, arcs = int(self.counts[1]), int(self.counts[2])
-        need_rows = n + U + 2
-        if need_rows > self.states.shape[0]:
-            rows = max(2 * self.states.shape[0], need_rows)
-            self._resize("states", rows)
-            self._resize("out_start", rows + 2)
-            self._resize("parent_arc", rows + 2)
-        if arcs + U > len(self.arc_dst):
-            cap = max(2 * len(self.arc_dst), arcs + U)
-            self._resize("arc_dst", cap)
-            self._resize("arc_bid", cap)
+        self._room_for(n + U + 2)
+        cap = min(len(self.arc_dst), len(self.arc_bid))
+        if arcs + U > cap:
+            cap = max(2 * cap, arcs + U)
+            for name in ("arc_dst", "arc_bid"):
+                if len(getattr(self, name)) < cap:  # (one may have grown in a growth that failed)
+                    self._resize(name, cap)
         if (n + U + 1) * 4 > len(self.table) * 3:
             self._rehash(_pow2((n + U + 1) * 2))
         if self.nparts > 1 and int(self.out_n[0]) + U > self.out_rows.shape[0]:
@@ -233,11 +239,7 @@ class CompiledExplorer:
         """Room for *rows* more nodes (rows and table) besides a node's worst case."""
         U = self.u.num_transitions
         n = int(self.counts[1]) + rows
-        if n + U + 2 > self.states.shape[0]:
-            cap = max(2 * self.states.shape[0], n + U + 2)
-            self._resize("states", cap)
-            self._resize("out_start", cap + 2)
-            self._resize("parent_arc", cap + 2)
+        self._room_for(n + U + 2)
         if (n + U + 1) * 4 > len(self.table) * 3:
             self._rehash(_pow2((n + U + 1) * 2))
 

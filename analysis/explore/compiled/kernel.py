@@ -329,8 +329,9 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
     n_elems = counts[3]
     U = len(pre_ptr) - 1
     W = max(U, 1)
-    cap_rows = states.shape[0]
-    cap_arcs = len(arc_dst)
+    # (the least room of the arrays that grow together: one may have grown in a growth that failed)
+    cap_rows = min(states.shape[0], len(out_start) - 2, len(parent_arc) - 2)
+    cap_arcs = min(len(arc_dst), len(arc_bid))
     tmask = np.uint64(len(table) - 1)
     parted = nparts > 1
     cand = np.empty((2, W), dtype=np.int64)

@@ -217,8 +217,9 @@ def expand_stubborn(states, nwords, table, counts, out_start, parent_arc, arc_ds
     n_elems = counts[3]
     U = len(pre_ptr) - 1
     S = len(slot_word)
-    cap_rows = states.shape[0]
-    cap_arcs = len(arc_dst)
+    # (the least room of the arrays that grow together: one may have grown in a growth that failed)
+    cap_rows = min(states.shape[0], len(out_start) - 2, len(parent_arc) - 2)
+    cap_arcs = min(len(arc_dst), len(arc_bid))
     tmask = np.uint64(len(table) - 1)
     m = max(U, 1)
     cand = np.empty(m, dtype=np.int64)
