@@ -93,12 +93,15 @@ def _mix(h):
 
 @njit(cache=True, inline="always")
 def _hash_row(states, r, nwords):
-    """The hash of row ``states[r]`` (its words mixed in turn), indexed in place rather
-    than through a view (no reference counting)."""
+    """The hash of row ``states[r]``, indexed in place rather than through a view (no
+    reference counting): each word is multiplied in and folded (one multiplication a word,
+    the fold keeping a difference in the top bits from cancelling out), and the result mixed
+    once.  On the MCC nets its slots and fingerprints are as distinct as a random function's."""
     h = np.uint64(nwords)
     for w in range(nwords):
-        h = _mix((h ^ states[r, w]) * _GOLD + np.uint64(w))
-    return h
+        h = (h ^ states[r, w]) * _GOLD
+        h ^= h >> np.uint64(32)
+    return _mix(h)
 
 
 @njit(cache=True, inline="always")
@@ -224,8 +227,9 @@ def _hash_row3(a, b, r, nwords):
     """:func:`_hash_row` of ``a[b, r]`` (a 3-d buffer), without making a view."""
     h = np.uint64(nwords)
     for w in range(nwords):
-        h = _mix((h ^ a[b, r, w]) * _GOLD + np.uint64(w))
-    return h
+        h = (h ^ a[b, r, w]) * _GOLD
+        h ^= h >> np.uint64(32)
+    return _mix(h)
 
 
 @njit(cache=True, inline="always")
