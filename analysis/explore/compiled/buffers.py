@@ -38,7 +38,7 @@ _FLAGS = getattr(mmap, "MAP_PRIVATE", None), getattr(mmap, "MAP_ANONYMOUS", None
 _CAN_MAP = None not in _FLAGS and sys.platform.startswith("linux")
 # numpy's resize refuses while a view or an alias is alive -- except, on Python 3.14,
 # before numpy 2.4, for an alias in a function's locals (numpy issue 30265): copy there
-_REALLOC_SAFE = sys.version_info < (3, 14) or tuple(int(x) for x in np.__version__.split(".")[:2]) >= (2, 4)
+_REALLOC_SAFE = sys.version_info < (3, 14) or np.lib.NumpyVersion(np.__version__) >= "2.4.0"
 
 
 class Growable:
