@@ -122,3 +122,27 @@ def test_an_exploration_grows_its_arrays_in_place_once_they_are_large(monkeypatc
     store, arcs, out_start, parent = ex.result()  # shrunk in place: no copy either
     assert {name: buf.copied_bytes for name, buf in ex._bufs.items()} == before
     assert len(out_start) == ex.num_expanded + 2 == 59_051 and store.rows.shape[0] == 59_049
+
+
+@pytest.mark.parametrize("can_map, realloc", [(False, True), (False, False), (True, False)])
+def test_every_growth_path_gives_the_same_space(monkeypatch, can_map, realloc):
+    """Without mappings (macOS, Windows), without numpy's realloc (Python 3.14 before numpy
+    2.4), or both: the space is the one of the default path, row for row and arc for arc."""
+    from cpn import pnml
+    from cpn.unfold import unfold
+    from analysis.explore.compiled import buffers
+    from analysis.explore.compiled.explore import CompiledExplorer
+
+    net = pnml.load(MCC / "Philosophers-PT-000010" / "model.pnml")
+    ref = CompiledExplorer(unfold(net))
+    ref.run(progress=False)
+    monkeypatch.setattr(buffers, "_CAN_MAP", can_map)
+    monkeypatch.setattr(buffers, "_REALLOC_SAFE", realloc)
+    monkeypatch.setattr(buffers, "MAP_FROM", 1 << 16)
+    ex = CompiledExplorer(unfold(net))
+    assert ex.run(progress=False) is None
+    assert all(buf.mapped == can_map for buf in ex._bufs.values())
+    got, want = ex.result(), ref.result()
+    assert np.array_equal(got[0].rows, want[0].rows)
+    assert np.array_equal(got[2], want[2]) and np.array_equal(got[3], want[3])  # out_start, parent_arc
+    assert np.array_equal(ex.arc_dst, ref.arc_dst) and np.array_equal(ex.arc_bid, ref.arc_bid)
