@@ -14,6 +14,7 @@ from analysis.explore.compiled.buffers import MAP_FROM, Growable
 
 MCC = Path(__file__).resolve().parents[1] / "data" / "mcc"
 LINUX = sys.platform.startswith("linux")
+GROWING = ("states", "out_start", "parent_arc", "arc_dst", "arc_bid")  # a one-process run's (no outbox)
 
 
 @pytest.mark.parametrize("shape, dtype", [((3000,), np.int32), ((5000, 3), np.uint64), ((10,), np.int64)])
@@ -90,7 +91,7 @@ def test_a_growth_that_fails_half_way_leaves_an_explorer_that_can_go_on(monkeypa
     monkeypatch.setattr(buffers.Growable, "resize", flaky)
     with pytest.raises(MemoryError):
         ex.run(progress=False)
-    sizes = {name: getattr(ex, name).shape[0] for name in ex._bufs}
+    sizes = {name: getattr(ex, name).shape[0] for name in GROWING}
     assert len(set(sizes.values())) > 1  # grown unevenly
     assert ex.run(progress=False) is None  # goes on where it stopped
     ref = CompiledExplorer(unfold(net))
@@ -110,17 +111,18 @@ def test_an_exploration_grows_its_arrays_in_place_once_they_are_large(monkeypatc
     monkeypatch.setattr(buffers, "MAP_FROM", 1 << 16)  # mappings from 64 kB: this net's arrays grow past it
     net = pnml.load(MCC / "Philosophers-PT-000010" / "model.pnml")
     ex = CompiledExplorer(unfold(net))
-    sizes = {name: buf.array.shape[0] for name, buf in ex._bufs.items()}
+    sizes = {name: ex._bufs[name].array.shape[0] for name in GROWING}
     assert ex.run(progress=False) is None
     assert ex.num_nodes == 59_049  # the published figure (expected.json)
-    for name, buf in ex._bufs.items():
+    for name in GROWING:
+        buf = ex._bufs[name]
         assert buf.mapped, name
         assert buf.array.shape[0] >= 16 * sizes[name], name  # at least four doublings ...
         # ... and only the small array's were copies (geometric: below 2 * MAP_FROM bytes in all)
         assert buf.copied_bytes < 2 * buffers.MAP_FROM < buf.array.nbytes, (name, buf.copied_bytes)
-    before = {name: buf.copied_bytes for name, buf in ex._bufs.items()}
+    before = {name: ex._bufs[name].copied_bytes for name in GROWING}
     store, arcs, out_start, parent = ex.result()  # shrunk in place: no copy either
-    assert {name: buf.copied_bytes for name, buf in ex._bufs.items()} == before
+    assert {name: ex._bufs[name].copied_bytes for name in GROWING} == before
     assert len(out_start) == ex.num_expanded + 2 == 59_051 and store.rows.shape[0] == 59_049
 
 
@@ -141,7 +143,7 @@ def test_every_growth_path_gives_the_same_space(monkeypatch, can_map, realloc):
     monkeypatch.setattr(buffers, "MAP_FROM", 1 << 16)
     ex = CompiledExplorer(unfold(net))
     assert ex.run(progress=False) is None
-    assert all(buf.mapped == can_map for buf in ex._bufs.values())
+    assert all(ex._bufs[name].mapped == can_map for name in GROWING)
     got, want = ex.result(), ref.result()
     assert np.array_equal(got[0].rows, want[0].rows)
     assert np.array_equal(got[2], want[2]) and np.array_equal(got[3], want[3])  # out_start, parent_arc

@@ -64,32 +64,29 @@ class Growable:
     (10, 2)
     """
 
-    __slots__ = ("array", "dtype", "row", "copies", "copied_bytes", "_mm")
+    __slots__ = ("array", "dtype", "row", "copies", "copied_bytes", "_mm", "_items", "_rb")
 
     def __init__(self, shape: tuple[int, ...], dtype: type | np.dtype) -> None:
         self.dtype = np.dtype(dtype)
         self.row = tuple(shape[1:])
+        self._items = int(np.prod(self.row, dtype=np.int64))  # per row
+        self._rb = self.dtype.itemsize * self._items  # bytes per row
         #: resizes that copied (a small array, or a mapping that could not move), and their bytes
         self.copies = 0
         self.copied_bytes = 0
-        self._mm: mmap.mmap | None = None
-        self.array = self._new(shape[0])
+        self._mm, self.array = self._fresh(shape[0])
 
     @property
     def mapped(self) -> bool:
         """Whether the array lives in a mapping that ``mremap`` can grow."""
         return self._mm is not None
 
-    def _row_bytes(self) -> int:
-        return self.dtype.itemsize * int(np.prod(self.row, dtype=np.int64))
-
     def _view(self, mm: mmap.mmap, n: int) -> np.ndarray:
-        count = n * int(np.prod(self.row, dtype=np.int64))
-        return np.frombuffer(mm, dtype=self.dtype, count=count).reshape((n,) + self.row)
+        return np.frombuffer(mm, dtype=self.dtype, count=n * self._items).reshape((n,) + self.row)
 
     def _fresh(self, n: int) -> tuple[mmap.mmap | None, np.ndarray]:
         """A new zero array of *n* rows, in a new mapping when it is large."""
-        nbytes = n * self._row_bytes()
+        nbytes = n * self._rb
         if not _CAN_MAP or nbytes < MAP_FROM:
             return None, np.zeros((n,) + self.row, dtype=self.dtype)
         try:
@@ -101,17 +98,13 @@ class Growable:
         _huge(mm, nbytes)
         return mm, self._view(mm, n)
 
-    def _new(self, n: int) -> np.ndarray:
-        self._mm, a = self._fresh(n)
-        return a
-
     def resize(self, n: int) -> np.ndarray:
         """The array with *n* rows: the first ones kept, new ones zero."""
         old = self.array
         m = old.shape[0]
         if n == m:
             return old
-        rb = self._row_bytes()
+        rb = self._rb
         mm = self._mm
         self.array = None  # type: ignore[assignment]
         try:

@@ -45,6 +45,12 @@ class CountOverflow(CPNError, OverflowError):
     """A token count the compiled backend cannot hold (more than 2**63 - 1)."""
 
 
+# the arrays that grow together, as ``(name, extra)``: each holds its entries plus *extra*
+_NODE_ARRAYS = (("states", 0), ("out_start", 2), ("parent_arc", 2))
+_ARC_ARRAYS = (("arc_dst", 0), ("arc_bid", 0))
+_OUTBOX_ARRAYS = (("out_rows", 0), ("out_owner", 0))
+
+
 class CompiledExplorer:
     """Breadth-first exploration of an :class:`~cpn.unfold.Unfolding` in machine code."""
 
@@ -76,8 +82,8 @@ class CompiledExplorer:
         self.nparts, self.me = 1, 0
         self.own_r = np.zeros(0, dtype=np.uint64)
         self.own_d = np.zeros(0, dtype=np.uint64)
-        self.out_rows = np.zeros((0, self.layout.nwords), dtype=np.uint64)
-        self.out_owner = np.zeros(0, dtype=np.int64)
+        self._alloc("out_rows", (0, self.layout.nwords), np.uint64)
+        self._alloc("out_owner", (0,), np.int64)
         self.out_n = np.zeros(1, dtype=np.int64)
         self.cache_size = 0
         self.out_cache = np.zeros((0, self.layout.nwords + 1), dtype=np.uint64)
@@ -186,8 +192,8 @@ class CompiledExplorer:
         self.cache_size = cache
         self.clear_cache()
         self.own_r, self.own_d = owner_arrays(self.u)
-        self.out_rows = np.zeros((max(1024, 4 * self.u.num_transitions), self.layout.nwords), dtype=np.uint64)
-        self.out_owner = np.zeros(self.out_rows.shape[0], dtype=np.int64)
+        self._alloc("out_rows", (max(1024, 4 * self.u.num_transitions), self.layout.nwords), np.uint64)
+        self._alloc("out_owner", (self.out_rows.shape[0],), np.int64)
 
     # -- growing ------------------------------------------------------------------
     def _alloc(self, name: str, shape: tuple[int, ...], dtype: type) -> None:
@@ -205,31 +211,25 @@ class CompiledExplorer:
         finally:
             setattr(self, name, buf.array)  # the old one if it failed
 
-    def _room_for(self, rows: int) -> None:
-        """Rows (and their node arrays) for *rows* nodes: doubled when they are too few."""
-        cap = min(self.states.shape[0], len(self.out_start) - 2, len(self.parent_arc) - 2)
-        if rows > cap:
-            cap = max(2 * cap, rows)
-            for name, size in (("states", cap), ("out_start", cap + 2), ("parent_arc", cap + 2)):
-                if getattr(self, name).shape[0] < size:  # (one may have grown in a growth that failed)
-                    self._resize(name, size)
+    def _room(self, group: tuple[tuple[str, int], ...], need: int) -> None:
+        """Room for *need* entries in each array of *group* (``(name, extra)``: the array
+        holds ``entries + extra``), all doubled when too few."""
+        cap = min(getattr(self, name).shape[0] - extra for name, extra in group)
+        if need > cap:
+            cap = max(2 * cap, need)
+            for name, extra in group:
+                if getattr(self, name).shape[0] < cap + extra:  # (one may have grown in a growth that failed)
+                    self._resize(name, cap + extra)
 
     def _grow(self) -> None:
         U = self.u.num_transitions
         n, arcs = int(self.counts[1]), int(self.counts[2])
-        self._room_for(n + U + 2)
-        cap = min(len(self.arc_dst), len(self.arc_bid))
-        if arcs + U > cap:
-            cap = max(2 * cap, arcs + U)
-            for name in ("arc_dst", "arc_bid"):
-                if len(getattr(self, name)) < cap:  # (one may have grown in a growth that failed)
-                    self._resize(name, cap)
+        self._room(_NODE_ARRAYS, n + U + 2)
+        self._room(_ARC_ARRAYS, arcs + U)
         if (n + U + 1) * 4 > len(self.table) * 3:
             self._rehash(_pow2((n + U + 1) * 2))
-        if self.nparts > 1 and int(self.out_n[0]) + U > self.out_rows.shape[0]:
-            cap = max(2 * self.out_rows.shape[0], int(self.out_n[0]) + U)
-            self.out_rows = _resized(self.out_rows, cap)
-            self.out_owner = _resized(self.out_owner, cap)
+        if self.nparts > 1:
+            self._room(_OUTBOX_ARRAYS, int(self.out_n[0]) + U)
 
     def clear_cache(self) -> None:
         """Forget the rows sent before (after a re-layout, or a level undone)."""
@@ -239,7 +239,7 @@ class CompiledExplorer:
         """Room for *rows* more nodes (rows and table) besides a node's worst case."""
         U = self.u.num_transitions
         n = int(self.counts[1]) + rows
-        self._room_for(n + U + 2)
+        self._room(_NODE_ARRAYS, n + U + 2)
         if (n + U + 1) * 4 > len(self.table) * 3:
             self._rehash(_pow2((n + U + 1) * 2))
 
@@ -278,9 +278,11 @@ class CompiledExplorer:
         packing.repack(rows, n, old.word, old.shift, old.mask, self.states, new.word, new.shift)
         del rows
         if self.nparts > 1:
-            out = np.zeros((self.out_rows.shape[0], new.nwords), dtype=np.uint64)
-            packing.repack(self.out_rows, int(self.out_n[0]), old.word, old.shift, old.mask, out, new.word, new.shift)
-            self.out_rows = out
+            rows = self.out_rows
+            self._alloc("out_rows", (rows.shape[0], new.nwords), np.uint64)
+            packing.repack(rows, int(self.out_n[0]), old.word, old.shift, old.mask, self.out_rows, new.word,
+                           new.shift)
+            del rows
         self.layout = new
         self.clear_cache()
         self._net_arrays()
@@ -541,10 +543,3 @@ def _huge_pages(a: np.ndarray) -> None:
 
 def _pow2(n: int) -> int:
     return 1 << max(10, int(n - 1).bit_length())
-
-
-def _resized(a: np.ndarray, n: int) -> np.ndarray:
-    out = np.zeros((n,) + a.shape[1:], dtype=a.dtype)
-    m = min(n, a.shape[0])
-    out[:m] = a[:m]
-    return out
