@@ -8,8 +8,12 @@ choice) on the coloured dining
 philosophers and on the timed and performance protocols, and prints steps per CPU second
 (process time, so that other load on the machine matters less) for each backend:
 ``reference`` is the simulator before the dependency index (issue 11, part 4),
-``auto`` the default (the compiled kernel on the untimed philosophers, the Python
-path on the timed protocols), ``python`` the Python path alone.  Every backend makes
+``auto`` the default (the Python path for its first 5000 steps, 20000 on a timed
+net, then the kernel where it applies, at once when it was built before:
+:mod:`cpn.sim_kernel` on the untimed philosophers, :mod:`cpn.timed_kernel` on the
+timed protocol; the performance protocol's tokens record their times, so it stays
+on the Python path), ``python`` the Python path alone, ``compiled`` the kernels
+from the first step.  Every backend makes
 the same choices for the same seed; the script checks that the final states agree.
 ``--profile`` prints the top of a cProfile of the philosophers run.
 """
@@ -103,7 +107,10 @@ def main(argv: list[str] | None = None) -> int:
         ("performance protocol + monitors", pp, tsteps, performance_protocol.monitors, {}),
     ]
     if "compiled" in args.backends or "auto" in args.backends:
-        measure(net, 10, backend="compiled")  # numba's load (or first compile) is not the figure
+        # numba's load (or first compile) and the timed protocol's unfolding are not the figure
+        measure(net, 10, backend="compiled")
+        measure(tp, 200, backend="compiled")
+        measure(tp50, 200, backend="compiled")
     head = f"{'model':42} {'steps':>9}" + "".join(f" {b + ' st/s':>16}" for b in args.backends)
     if len(args.backends) > 1:
         head += f" {'speed-up':>9}"

@@ -51,15 +51,21 @@ same run, step for step, and leaves the random stream in the same place:
   in machine code (:mod:`cpn.sim_kernel`): per-counter dependencies, and the
   tokens' dict order kept as insertion stamps, so that the *r*-th enabled
   binding element is the Python path's *r*-th; CPython's MT19937 runs on the
-  state of the simulator's :class:`random.Random`.  A net it cannot run is
-  refused (timed, infinite colour sets, inscriptions that draw random numbers).
+  state of the simulator's :class:`random.Random`.  A timed net runs on an
+  unfolding made as the run meets new token values (:mod:`cpn.timed_kernel`),
+  with per-slot sorted timestamps and ready times; a state whose times are not
+  ints runs on the Python path, and so does the rest of a run whose values keep
+  growing (tokens that record a time or a serial number).  A net it cannot run
+  is refused (infinite colour sets when untimed, inhibitor or reset arcs or
+  inscriptions that read ``now`` when timed, inscriptions that draw random
+  numbers).
 * ``"reference"`` is the simulator as it was before them, kept for tests and
   benchmarks.
 
 ``"auto"`` (the default) takes the Python path, and switches to the compiled
-one after :data:`AUTO_STEPS` steps when the net can run there (at once when
-the net's kernel was built before): short runs do not pay for unfolding the
-net and loading numba.  While the kernel holds the random stream, a monitor
+one after :data:`AUTO_STEPS` steps (a timed net: :data:`AUTO_STEPS_TIMED`)
+when the net can run there (at once when the net's kernel was built before):
+short runs do not pay for unfolding the net and loading numba.  While the kernel holds the random stream, a monitor
 that draws from :func:`current_random` does not change the run (on the other
 backends it would).
 
@@ -112,6 +118,9 @@ _POLICIES = ("binding", "transition")
 _BACKENDS = ("auto", "compiled", "python", "reference")
 #: ``backend="auto"``: steps a simulator makes on the Python path before it builds the kernel
 AUTO_STEPS = 5000
+#: the same for a timed net: its kernel unfolds it as the run goes, and gives the unfolding
+#: up when the tokens' values keep growing; a run this long pays that attempt back
+AUTO_STEPS_TIMED = 20000
 _CHUNK = 1 << 16  # steps per kernel call (Ctrl-C is seen between calls)
 
 
@@ -125,7 +134,7 @@ def _sim_kernel_cached(net: Any) -> bool:
     """Whether the kernel of *net* was built already (then "auto" uses it at once)."""
     import sys
 
-    mod = sys.modules.get("cpn.sim_kernel")
+    mod = sys.modules.get("cpn.timed_unfold" if net.is_timed else "cpn.sim_kernel")
     if mod is None:
         return False
     try:
@@ -271,6 +280,7 @@ class Simulator:
         self._pcache: tuple = ()
         self._pcache_marking: tuple | None = None
         self._switch_at = -1
+        self._auto_steps = AUTO_STEPS_TIMED if net.is_timed else AUTO_STEPS
         self._offset = 0
         self._py_steps = 0
         self._kernel: Any = None
@@ -422,12 +432,12 @@ class Simulator:
         if backend == "python":
             return self._loop_python(steps, until)
         if self._kernel is None and not self._kernel_failed:
-            if backend == "compiled" or self._py_steps >= AUTO_STEPS or _sim_kernel_cached(self.net):
+            if backend == "compiled" or self._py_steps >= self._auto_steps or _sim_kernel_cached(self.net):
                 self._load_kernel()
         if self._kernel is not None:
             return self._loop_compiled(steps, until)
-        eligible = not self._kernel_failed and not self.net.is_timed
-        self._switch_at = AUTO_STEPS - self._py_steps if eligible else -1
+        eligible = not self._kernel_failed
+        self._switch_at = self._auto_steps - self._py_steps if eligible else -1
         try:
             done, reason, bp = self._loop_python(steps, until)
         finally:
@@ -459,7 +469,12 @@ class Simulator:
         try:
             if not sim_kernel.available():
                 raise sim_kernel.NotSimulable("numba cannot be imported")
-            self._kernel = sim_kernel.kernel_net(self.net)
+            if self.net.is_timed:
+                from .timed_kernel import timed_kernel_net
+
+                self._kernel = timed_kernel_net(self.net)
+            else:
+                self._kernel = sim_kernel.kernel_net(self.net)
         except sim_kernel.NotSimulable as e:
             self._kernel_failed = str(e)
             if self.backend == "compiled":
@@ -467,13 +482,19 @@ class Simulator:
 
     @property
     def engine(self) -> str:
-        """Which path ran the last steps: ``"compiled"``, ``"python"`` or ``"reference"``."""
-        if self.backend in ("reference", "compiled"):
-            return self.backend
+        """Which path runs the steps: ``"compiled"``, ``"python"`` or ``"reference"``
+        (``"python"`` for a timed net whose kernel gave its unfolding up, whatever the
+        backend)."""
+        if self.backend == "reference":
+            return "reference"
+        if self.backend == "compiled" and not self._kernel_failed:
+            return "compiled"
         return "compiled" if self._kernel is not None and self.backend != "python" else "python"
 
     # -- the compiled path ----------------------------------------------------
     def _loop_compiled(self, steps: int | None, until: Any) -> tuple[int, str, str | None]:
+        if self.net.is_timed:
+            return self._loop_timed(steps, until)
         sim_kernel = _sim_kernel()
         net = self.net
         state = self.state
@@ -537,6 +558,150 @@ class Simulator:
             self._done = offset + done
             if be is not None:
                 self._last = be
+        return done, reason, bp
+
+    def _loop_timed(self, steps: int | None, until: Any) -> tuple[int, str, str | None]:
+        """A timed net on :mod:`cpn.timed_kernel`; a state it cannot load (a time that is
+        not an int) runs on the Python path, and so does the rest of a run whose
+        unfolding outgrows the kernel."""
+        try:
+            done, reason, bp = self._loop_timed_kernel(steps, until)
+        except _sim_kernel().NotSimulable as e:  # nothing done yet
+            if self._kernel.failed is not None:
+                self._kernel, self._kernel_failed = None, str(e)
+            done, reason, bp = 0, "switch", None
+        if reason != "switch":
+            return done, reason, bp
+        self._rng_to_python()
+        self._offset += done
+        more, reason, bp = self._loop_python(None if steps is None else steps - done, until)
+        return done + more, reason, bp
+
+    def _loop_timed_kernel(self, steps: int | None, until: Any) -> tuple[int, str, str | None]:
+        """The run on the kernel of a timed net (``_kernel``, a :class:`cpn.timed_unfold.TimedKernelNet`):
+        the same steps, log, monitors and stop reasons as the Python path.  Raises
+        :class:`~cpn.sim_kernel.NotSimulable` before any step when the state cannot be
+        loaded (a time that is not an int)."""
+        # Long by design: the hand-over loop: kernel calls, then per status the log, the monitors, the steps left to Python and the growth of the unfolding.
+        from .timed_kernel import NotSimulable, TimedKernelState
+
+        sim_kernel = _sim_kernel()
+
+        net = self.net
+        state = self.state
+        if until is not None and state.time > until:
+            return 0, "until", None
+        kn = self._kernel
+        ks = self._kstate
+        if ks is None or not isinstance(ks, TimedKernelState):
+            ks = self._kstate = TimedKernelState(kn)
+        if ks.version != kn.version or ks.marking is not state.marking or ks.now != state.time:
+            ks.load(state.marking, state.time)
+        trs = net.transitions
+        combos = [pl.combos for pl in self._index.plans]
+        triggers = self._triggers
+        stop_tr = self._stop_tr
+        if stop_tr is None:
+            stop_tr = self._stop_tr = np.array([1 if m else 0 for m in triggers], dtype=np.int64)
+        by_transition = self.policy == "transition"
+        ngroups = len(self._index.groups)
+        log = self.log
+        first = self.steps
+        offset = self._offset
+        chunk = _CHUNK if steps is None else max(1, min(_CHUNK, steps))
+        if self._mt is None:
+            self._mt = sim_kernel.rng_arrays(self._rng)
+        mt, pos, _ = self._mt
+        BE = BindingElement
+        done = 0
+        reason, bp = "steps", None
+        last: tuple | None = None
+
+        def element(e: int, c: int, labels: list | None = None) -> BindingElement:
+            j, prefix = (ks.labels if labels is None else labels)[e]
+            return BE(trs[j], prefix + combos[j][c])
+
+        live = True  # the arrays hold the simulator's state (False while a step left to Python is loaded)
+        try:
+            while steps is None or done < steps:
+                n = chunk if steps is None else min(chunk, steps - done)
+                d, status = ks.run(mt, pos, n, by_transition, ngroups, until, stop_tr)
+                te, tc, tt = ks.trace
+                if d:
+                    last = (int(te[d - 1]), int(tc[d - 1]), ks.labels)
+                    if log is not None:
+                        base = first + done + 1
+                        log.extend([LogEntry(base + i, t, element(e, c)) for i, (e, c, t) in
+                                    enumerate(zip(te[:d].tolist(), tc[:d].tolist(), tt[:d].tolist()))])
+                    done += d
+                    self._done = offset + done
+                    self.steps = first + done
+                if status == 1:
+                    reason = "dead"
+                    break
+                if status == 3:
+                    reason = "until"
+                    break
+                if status == 2:
+                    be = element(*last)
+                    state = self.state = State(ks.sync(), ks.now)
+                    hit = _notify(triggers[be.transition.index], net, be, state)
+                    if hit is not None:
+                        reason, bp = "breakpoint", hit
+                        break
+                    continue
+                if status == 0:
+                    continue
+                if status == 4:  # the step is Python's: apply raises what it raises there
+                    e, c, t = (int(x) for x in ks.out)
+                    be = element(e, c)
+                    m = net._compiled[be.transition.index].apply(ks.sync(), be.values, t)
+                    live = False
+                    last = (e, c, ks.labels)
+                    done += 1
+                    self._done = offset + done
+                    self.steps = first + done
+                    state = self.state = State(m, t)
+                    if log is not None:
+                        log.append(LogEntry(self.steps, t, be))
+                    mons = triggers[be.transition.index]
+                    if mons:
+                        hit = _notify(mons, net, be, state)
+                        if hit is not None:
+                            reason, bp = "breakpoint", hit
+                            break
+                else:  # 5: a token reached a slot not explored yet: the unfolding grows
+                    m, t = ks.sync(), ks.now
+                    ks.version = -1  # (reloaded, so explored, before the kernel runs again)
+                    be = element(*last)
+                    mons = triggers[be.transition.index]
+                    if mons:
+                        hit = _notify(mons, net, be, State(m, t))
+                        if hit is not None:
+                            reason, bp = "breakpoint", hit
+                            break
+                try:
+                    ks.load(m, t)
+                except NotSimulable as err:  # the rest of the run on the Python path
+                    live = False
+                    self.state = State(m, t)
+                    if kn.failed is not None:  # for good (else: this state only, e.g. float times)
+                        self._kernel, self._kernel_failed = None, str(err)
+                    reason = "switch"
+                    break
+                live = True
+        finally:
+            if live and ks.marking is not None:
+                m = ks.sync()
+                t = ks.now
+                if reason == "until" and until > t:
+                    t = until
+                if m is not self.state.marking or t != self.state.time:
+                    self.state = State(m, t)
+            self.steps = first + done
+            self._done = offset + done
+            if last is not None:
+                self._last = element(*last)
         return done, reason, bp
 
     # -- the enabling cache ---------------------------------------------------

@@ -94,6 +94,19 @@ def _text_of(output) -> str:
     return output.get("data", {}).get("text/plain", "")
 
 
+def _cell_text(cell) -> str:
+    """A cell's outputs as one text: consecutive outputs of one stream are one text (the
+    kernel may send a print in pieces), the others one per line."""
+    parts: list[list] = []
+    for o in cell.get("outputs", []):
+        stream = o.get("name") if o.get("output_type") == "stream" else None
+        if stream is not None and parts and parts[-1][0] == stream:
+            parts[-1][1] += _text_of(o)
+        else:
+            parts.append([stream, _text_of(o)])
+    return "\n".join(t for _, t in parts)
+
+
 def _failing_cell(nb):
     for i, cell in enumerate(nb.cells):
         if cell.cell_type != "code":
@@ -164,7 +177,7 @@ def test_notebook_runs(name: str, kernel_name: str):
         pytest.fail(f"{name} is missing; build it with python notebooks/_build.py", pytrace=False)
     nb, seconds = run_notebook(path, kernel_name)
     print(f"{name}: {seconds:.1f} s")
-    texts = "\n".join(_text_of(o) for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", []))
+    texts = "\n".join(_cell_text(c) for c in nb.cells if c.cell_type == "code")
     mimes = {k for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", []) for k in o.get("data", {})}
     for needle in EXPECT[name]["text"]:
         assert needle in texts, f"{name}: no output contains {needle!r}"

@@ -279,10 +279,9 @@ def test_auto_switches_to_the_kernel_mid_run():
     assert [e.step for e in auto.log] == list(range(1, 7001))
 
 
-def test_kernel_refuses_timed_and_drawing_nets():
-    with pytest.raises(SimulationError, match="timed"):
-        Simulator(timed_protocol.net(), seed=1, backend="compiled").run(steps=5)
+def test_kernel_refuses_drawing_nets():
     # an inscription that draws from the simulator's random source is not unfolded
+    # (timed nets: tests/simulation/test_timed_kernel.py)
     B = cpn.colours.integer("B", 0, 1)
     top = cpn.Module("Coin")
     side = top.place("Side", B, init=[0])
