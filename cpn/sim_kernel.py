@@ -92,17 +92,23 @@ class _NoDraws(random.Random):
 
 def kernel_net(net: Any) -> "KernelNet":
     """The :class:`KernelNet` of *net*, built once per net, or :class:`NotSimulable`."""
+    return per_net(_CACHE, net, KernelNet)
+
+
+def per_net(cache: Any, net: Any, build: Any) -> Any:
+    """``build(net)``, kept in the weak *cache* with the net (a refusal too: raised again
+    without building again); an unhashable net is built every time."""
     try:
-        got = _CACHE.get(net)
+        got = cache.get(net)
     except TypeError:
         got = None
     if got is None:
         try:
-            got = KernelNet(net)
+            got = build(net)
         except NotSimulable as e:
             got = e
         try:
-            _CACHE[net] = got
+            cache[net] = got
         except TypeError:
             pass
     if isinstance(got, NotSimulable):

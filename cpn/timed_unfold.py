@@ -55,7 +55,7 @@ from .multiset import MultiSet, TimedMultiSet
 from .randomness import random_source
 from .runtime import IntOrStrSet, code_out, member_test
 from .sim_index import dependency_index
-from .sim_kernel import NotSimulable, _NoDraws, _pack, _value
+from .sim_kernel import NotSimulable, _NoDraws, _pack, _value, per_net
 
 __all__ = [
     "EFFECTS_FREE",
@@ -92,22 +92,7 @@ _CACHE: weakref.WeakKeyDictionary[Any, Any] = weakref.WeakKeyDictionary()
 def timed_kernel_net(net: Any) -> TimedKernelNet:
     """The :class:`TimedKernelNet` of *net* (one per net, grown by every run), or
     :class:`~cpn.sim_kernel.NotSimulable`."""
-    try:
-        got = _CACHE.get(net)
-    except TypeError:
-        got = None
-    if got is None:
-        try:
-            got = TimedKernelNet(net)
-        except NotSimulable as e:
-            got = e
-        try:
-            _CACHE[net] = got
-        except TypeError:
-            pass
-    if isinstance(got, NotSimulable):
-        raise got
-    return got
+    return per_net(_CACHE, net, TimedKernelNet)
 
 
 def _is_int(x: Any) -> bool:
