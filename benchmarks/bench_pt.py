@@ -7,7 +7,9 @@ SharedMemory-PT-000010, Kanban-PT-00005, FMS-PT-00005 from
 ``../shared/reference/mcc``) it prints:
 
 - ``load s``: wall seconds of :func:`cpn.pnml.load`;
-- ``unfold s``: CPU seconds of :func:`cpn.unfold.unfold` (load-time work, made once per net);
+- ``unfold s``: CPU seconds of :func:`cpn.unfold.unfold` and of the place invariants of the
+  compact layout (:func:`analysis.explore.compiled.exclusive.exclusive_groups`): load-time work,
+  made once per net;
 - the compiled backend's full exploration: states, arcs, CPU seconds
   (``time.process_time`` around the exploration of the unfolding, the best of
   ``--repeat`` runs after a short warm-up run so that loading numba's cached
@@ -42,6 +44,7 @@ from pathlib import Path
 
 from analysis import state_space
 from analysis.explore.compiled import compiled_state_space
+from analysis.explore.compiled.exclusive import exclusive_groups
 from cpn import pnml
 from cpn.unfold import unfold
 
@@ -53,6 +56,7 @@ DEFAULT = ["Philosophers-PT-000010", "TokenRing-PT-010", "SharedMemory-PT-000010
 def compiled_run(net, repeat: int = 1) -> dict:
     c0 = time.process_time()
     u = unfold(net)
+    exclusive_groups(u)  # the place invariants of the compact layout: load-time work, kept with the unfolding
     unfolding = time.process_time() - c0
     compiled_state_space(net, u, max_nodes=2000, progress=False)  # warm-up: kernels loaded
     cpu = float("inf")

@@ -174,7 +174,7 @@ def test_growing_counts_widen_the_fields(monkeypatch):
     net = growing_net()
     filled = state_space(net, backend="compiled", max_nodes=2000)
     # fields as narrow as the counts first need (no spare bits spread), so that they must widen
-    monkeypatch.setattr(Layout, "filled", lambda self: self)
+    monkeypatch.setattr(Layout, "filled", lambda self, max_bits=None: self)
     co = state_space(net, backend="compiled", max_nodes=2000)
     assert co.backend_info["widenings"] >= 3  # 1 -> 4 -> 8 -> 16 bits for place Q
     assert filled.backend_info["widenings"] < co.backend_info["widenings"]  # the spare bits were used

@@ -114,7 +114,7 @@ def test_the_owner_is_a_fixed_hash_of_the_counts_whatever_the_layout():
     for widths in ([3] * 9, [8, 3, 16, 3, 3, 32, 3, 63, 4]):
         lay = Layout(widths)
         rows = np.zeros((len(counts), lay.nwords), dtype=np.uint64)
-        packing.pack_rows(counts, rows, lay.word, lay.shift)
+        packing.pack_rows(counts, rows, lay.word, lay.shift, lay.code)
         for parts in (2, 3, 5):
             got = np.zeros(len(counts), dtype=np.int64)
             K.row_owners(rows, len(rows), lay.word, lay.shift, lay.mask,

@@ -287,7 +287,7 @@ def test_fields_widen_in_the_middle_of_a_stubborn_run(monkeypatch):
     """OVERFLOW: counts outgrow their bit fields; the node is redone after the rows are re-laid."""
     from analysis.explore.compiled.layout import Layout
 
-    monkeypatch.setattr(Layout, "filled", lambda self: self)  # fields as narrow as first needed: they must widen
+    monkeypatch.setattr(Layout, "filled", lambda self, max_bits=None: self)  # fields as narrow as first needed: they must widen
     top = cpn.Module("Count")
     places = [top.place(f"{x}{i}", cpn.UNIT, init=[()] * 40 if x == "Budget" else []) for i in range(2)
               for x in ("Budget", "Acc")]

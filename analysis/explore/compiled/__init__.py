@@ -59,7 +59,7 @@ def compiled_state_space(net: Any, unfolding: Any = None, *, max_nodes: int | No
 
     t0 = _time.perf_counter()
     u = unfolding if unfolding is not None else unfold(net)
-    ex = CompiledExplorer(u)
+    ex = CompiledExplorer(u, compact=True)
     stop_reason = ex.run(max_nodes=max_nodes, max_arcs=max_arcs, max_seconds=max_seconds, progress=progress)
     return explored(net, ex, stop_reason, t0, StateSpace)
 

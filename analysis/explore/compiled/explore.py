@@ -11,9 +11,17 @@ whose expansion would pass ``max_nodes`` / ``max_arcs`` is undone),
 
 What it stores: per node its packed row (``8 * nwords`` bytes), its first
 out arc and the arc that found it (8 bytes each), and its share of the
-open-addressing table (8-byte entries, a fingerprint and the node, at most
-75 % full and at least 37.5 % after a doubling: 10.7-21.3 bytes); per arc its target
-node and binding element (4 bytes each).  :class:`~.store.CompiledStore` and
+open-addressing table (8-byte entries, a fingerprint and the node, or a row
+of at most :data:`KEY_BITS` bits and the node, at most 75 % full and at least
+37.5 % after a doubling: 10.7-21.3 bytes); per arc its target node and
+binding element (4 bytes each).
+
+A *compact* explorer (what :func:`~analysis.explore.compiled.compiled_state_space`
+makes) packs rows tighter: slots that no reachable marking marks twice (a
+place invariant proves it, :mod:`.exclusive`) share a field holding which one
+is marked, and a row short enough is held by its table entry itself.  Explorers
+with symmetry or partitions use the plain layout (one field per slot), which
+their row images and owner hashes read.  :class:`~.store.CompiledStore` and
 :class:`~.store.CompiledArcs` (in :mod:`.store`) give these to :class:`analysis.StateSpace` with the
 interface of the Python backend's store and arcs, mapping every node back
 to a :class:`cpn.State` and every arc to a :class:`cpn.BindingElement`.
@@ -33,12 +41,16 @@ from . import kernel as K
 from . import packing
 from .buffers import Growable
 from .symmetry import canonical_rows, stabilisers
+from .demands import _bit_slots, _demand_ranges, _field_effects, _group_tables, _trigger_demands, _triggers
+from .exclusive import exclusive_groups
 from .layout import Layout
 from .store import CompiledArcs, CompiledStore
 
 __all__ = ["CompiledExplorer", "CompiledStore", "CompiledArcs", "CountOverflow"]
 
 _BATCH_SECONDS = 0.1
+#: the longest row (in bits) that table entries hold themselves, leaving 20 bits for the node
+KEY_BITS = 44
 _TUNE_AFTER = 4096  # states found before the triggers are chosen from how often each slot is marked
 
 class CountOverflow(CPNError, OverflowError):
@@ -54,14 +66,20 @@ _OUTBOX_ARRAYS = (("out_rows", 0), ("out_owner", 0))
 class CompiledExplorer:
     """Breadth-first exploration of an :class:`~cpn.unfold.Unfolding` in machine code."""
 
-    def __init__(self, unfolding: Unfolding) -> None:
+    def __init__(self, unfolding: Unfolding, compact: bool = False) -> None:
         self.u = unfolding
         U = unfolding.num_transitions
         # every field holds its initial count and the largest increase of one firing
         most = np.array(unfolding.initial, dtype=np.int64)
         up = unfolding.eff_delta > 0
         np.maximum.at(most, unfolding.eff_slot[up], unfolding.eff_delta[up])
-        self.layout = Layout.for_counts(most).filled()
+        # compact: mutually exclusive slots share a field (the kernel's inhibitor code reads counts)
+        groups = exclusive_groups(unfolding) if compact and not len(unfolding.inh_lo) else []
+        lay = Layout.for_counts(most, groups)
+        # (compact: a row that entries can hold stays so: see _key_bits)
+        self.layout = lay.filled(KEY_BITS) if compact and lay.bits <= KEY_BITS else lay.filled()
+        self.compact = compact
+        self.kb = 0  # the key bits of table entries that hold their row (0: a fingerprint; see _key_bits)
         rows = max(1024, 2 * U + 2)
         # the arrays that grow with the space: in place where they can (buffers.Growable)
         self._bufs: dict[str, Growable] = {}
@@ -101,16 +119,18 @@ class CompiledExplorer:
             self._inh_weight = u.inh_weight.astype(np.uint64)  # below 2**62 (cpn.unfold)
             self._triggers = _triggers(u)
         self._bit_slot = _bit_slots(lay)
-        sh = lay.shift[u.pre_slot].astype(np.uint64)
-        self._pre = (lay.word[u.pre_slot], lay.mask[u.pre_slot] << sh, u.pre_count.astype(np.uint64) << sh)
-        sh = lay.shift[u.eff_slot].astype(np.uint64)
-        d = u.eff_delta
+        self._grp_base, self._grp_slot = _group_tables(lay)
+        pre = _demand_ranges(lay, u.pre_slot, u.pre_count)
+        self._pre, self._pre_span = pre[:3], pre[3]
+        self._pre_field = lay.lead[u.pre_slot]
+        self._tdem = _trigger_demands(u, self._triggers, *pre, self._pre_field)
+        self._eff_ptr, self._eff_slot, d = _field_effects(u, lay)
+        sh = lay.shift[self._eff_slot].astype(np.uint64)
         up = np.where(d > 0, d, 0).astype(np.uint64)
         down = np.where(d < 0, -d, 0).astype(np.uint64)
-        self._tdem = _trigger_demands(u, self._triggers, *self._pre)
         # the kernels read an effect's word, increase, decrease and mask together: one row each
-        self._eff_rows = np.stack([lay.word[u.eff_slot].astype(np.uint64), up << sh, down << sh,
-                                   lay.mask[u.eff_slot] << sh], axis=1) if len(d) else np.zeros((0, 4), np.uint64)
+        self._eff_rows = np.stack([lay.word[self._eff_slot].astype(np.uint64), up << sh, down << sh,
+                                   lay.mask[self._eff_slot] << sh], axis=1) if len(d) else np.zeros((0, 4), np.uint64)
 
     def tune_triggers(self, sample: int = 1 << 16) -> None:
         """Choose each unfolded transition's trigger slot (see :func:`_triggers`)
@@ -122,19 +142,19 @@ class CompiledExplorer:
             return
         lay = self.layout
         counts = np.zeros((n, self.u.num_slots), dtype=np.int64)
-        packing.unpack_rows(self.states, 0, n, lay.word, lay.shift, lay.mask, 0, self.u.num_slots, counts)
+        packing.unpack_rows(self.states, 0, n, lay.word, lay.shift, lay.mask, lay.code, 0, self.u.num_slots, counts)
         self._triggers = _triggers(self.u, (counts > 0).mean(axis=0))
-        self._tdem = _trigger_demands(self.u, self._triggers, *self._pre)
+        self._tdem = _trigger_demands(self.u, self._triggers, *self._pre, self._pre_span, self._pre_field)
 
     def _expand(self, limit_nodes: int, limit_arcs: int, batch: int) -> int:
         u, lay = self.u, self.layout
         return K.expand(
             self.states, lay.nwords, self.table, self.counts, self.out_start, self.parent_arc,
             self.arc_dst, self.arc_bid, self.rank, self.elems,
-            self._group_of, u.pre_ptr, *self._pre, u.eff_ptr, self._eff_rows, u.eff_slot,
+            self._group_of, u.pre_ptr, *self._pre, self._pre_span, self._eff_ptr, self._eff_rows, self._eff_slot,
             u.inh_ptr, u.inh_lo, u.inh_hi, self._inh_weight, u.rst_ptr, u.rst_lo, u.rst_hi,
-            lay.word, lay.shift, lay.mask, *self._triggers, *self._tdem, self._bit_slot,
-            limit_nodes, limit_arcs, batch, self.info,
+            lay.word, lay.shift, lay.mask, *self._triggers, *self._tdem, self._bit_slot, self._grp_base,
+            self._grp_slot, self.kb, limit_nodes, limit_arcs, batch, self.info,
             self.nparts, self.me, self.own_r, self.own_d, self.out_rows, self.out_owner, self.out_n,
             self.out_cache, self.sym_map)
 
@@ -146,6 +166,8 @@ class CompiledExplorer:
         size.  The initial marking must be invariant, and nothing may be explored yet."""
         if int(self.counts[1]):
             raise RuntimeError("symmetric() must be called before the exploration starts")
+        if self.layout.groups:
+            raise RuntimeError("symmetric() needs a layout without groups (an explorer made with compact=False)")
         maps = np.asarray(maps, dtype=np.int64).reshape(-1, self.u.num_slots)
         ident = np.arange(self.u.num_slots)
         self.sym_order = len(maps) + (0 if any((m == ident).all() for m in maps) else 1)
@@ -188,6 +210,8 @@ class CompiledExplorer:
         sent before keeps most duplicates out of the outbox."""
         from .partition import owner_arrays
 
+        if self.layout.groups:
+            raise RuntimeError("partition() needs a layout without groups (an explorer made with compact=False)")
         self.nparts, self.me = nparts, me
         self.cache_size = cache
         self.clear_cache()
@@ -228,6 +252,8 @@ class CompiledExplorer:
         self._room(_ARC_ARRAYS, arcs + U)
         if (n + U + 1) * 4 > len(self.table) * 3:
             self._rehash(_pow2((n + U + 1) * 2))
+        elif self.kb and n + U + 1 > (1 << (64 - self.kb)) - 1:
+            self._rehash(len(self.table))  # too many nodes for entries that hold their row
         if self.nparts > 1:
             self._room(_OUTBOX_ARRAYS, int(self.out_n[0]) + U)
 
@@ -246,8 +272,21 @@ class CompiledExplorer:
     def _rehash(self, size: int) -> None:
         self.table = np.zeros(0, dtype=np.uint64)  # let the old table go before the new one is made
         table = _table(size)
-        K.rebuild_table(self.states, self.layout.nwords, int(self.counts[1]), table)
+        n = int(self.counts[1])
+        self.kb = self._key_bits(n + self.u.num_transitions + 1)
+        K.rebuild_table(self.states, self.layout.nwords, n, table, self.kb)
         self.table = table
+
+    def _key_bits(self, nodes: int) -> int:
+        """The key bits of table entries that hold their row itself, or 0 for entries
+        that hold a fingerprint of it.  An entry holds its row when the explorer is
+        *compact*, rows are one word of *kb* bits and the other ``64 - kb`` bits
+        (at least 20, :data:`KEY_BITS`) name *nodes*: a look-up then reads no row."""
+        lay = self.layout
+        if not self.compact or lay.nwords != 1:
+            return 0
+        kb = max(1, lay.bits)
+        return kb if kb <= KEY_BITS and nodes < (1 << (64 - kb)) - 1 else 0
 
     def _widen(self, slot: int) -> None:
         """Give *slot* a wider field and re-lay every stored row into it."""
@@ -256,7 +295,7 @@ class CompiledExplorer:
         # the count it must hold: the row being expanded plus the largest increase of the slot
         row = self.states[k - 1:k]
         cur = np.zeros((1, 1), dtype=np.int64)
-        packing.unpack_rows(row, 0, 1, old.word, old.shift, old.mask, slot, slot + 1, cur)
+        packing.unpack_rows(row, 0, 1, old.word, old.shift, old.mask, old.code, slot, slot + 1, cur)
         inc = self.u.eff_delta[self.u.eff_slot == slot]
         need = int(cur[0, 0]) + int(inc.max() if len(inc) else 1)
         try:
@@ -275,13 +314,13 @@ class CompiledExplorer:
         n = int(self.counts[1])
         rows = self.states
         self._alloc("states", (rows.shape[0], new.nwords), np.uint64)
-        packing.repack(rows, n, old.word, old.shift, old.mask, self.states, new.word, new.shift)
+        packing.repack(rows, n, old.word, old.shift, old.mask, old.code, self.states, new.word, new.shift, new.code)
         del rows
         if self.nparts > 1:
             rows = self.out_rows
             self._alloc("out_rows", (rows.shape[0], new.nwords), np.uint64)
-            packing.repack(rows, int(self.out_n[0]), old.word, old.shift, old.mask, self.out_rows, new.word,
-                           new.shift)
+            packing.repack(rows, int(self.out_n[0]), old.word, old.shift, old.mask, old.code, self.out_rows, new.word,
+                           new.shift, new.code)
             del rows
         self.layout = new
         self.clear_cache()
@@ -370,8 +409,9 @@ class CompiledExplorer:
 
     def _add_initial(self) -> None:
         counts = self.u.initial.reshape(1, -1).astype(np.int64)
-        packing.pack_rows(counts, self.states[:1], self.layout.word, self.layout.shift)
-        K.rebuild_table(self.states, self.layout.nwords, 1, self.table)
+        packing.pack_rows(counts, self.states[:1], self.layout.word, self.layout.shift, self.layout.code)
+        self.kb = self._key_bits(self.u.num_transitions + 2)
+        K.rebuild_table(self.states, self.layout.nwords, 1, self.table, self.kb)
         self.counts[1] = 1
 
     @property
@@ -398,114 +438,13 @@ class CompiledExplorer:
         labels = self.u.labels
         elements = [labels[i] for i in self.elems[:e].tolist()]
         arcs = CompiledArcs(self.arc_dst, self.arc_bid, elements, self.out_start)
-        store = CompiledStore(self.u, self.layout, self.states, self.table)
+        store = CompiledStore(self.u, self.layout, self.states, self.table, self.kb)
         return store, arcs, self.out_start, self.parent_arc
 
     def nbytes(self) -> dict[str, int]:
         """Bytes held for nodes and for arcs (buffers' capacity included)."""
         nodes = self.states.nbytes + self.table.nbytes + self.out_start.nbytes + self.parent_arc.nbytes
         return {"nodes": nodes, "arcs": self.arc_dst.nbytes + self.arc_bid.nbytes}
-
-
-def _bit_slots(lay: Layout) -> np.ndarray:
-    """The slot of each bit of a packed row (``64 * word + bit``; -1 for bits no field uses)."""
-    out = np.full(64 * lay.nwords, -1, dtype=np.int64)
-    for s in range(len(lay.widths)):
-        lo = 64 * int(lay.word[s]) + int(lay.shift[s])
-        out[lo:lo + int(lay.widths[s])] = s
-    return out
-
-
-def _triggers(u: Unfolding, marked: np.ndarray | None = None) -> tuple:
-    """``(trig_ptr, trig_u, always_u, use)``: each unfolded transition listed
-    under one slot it demands, those demanding nothing apart.
-
-    The slot is the least often marked one: by *marked* (per slot, the share
-    of the states found so far that mark it) when given, else the one whose
-    place has the most colours.  Triggers are used when they are expected to
-    leave fewer than half of the unfolded transitions to check (with
-    *marked*), else when there are more than twice as many unfolded
-    transitions as slots.  They change which transitions are checked, never
-    which are enabled nor their order."""
-    S, U = u.num_slots, u.num_transitions
-    sampled = marked is not None
-    if marked is None:
-        marked = 1.0 / np.maximum(1, np.diff(u.place_lo)[u.slot_place]) if S else np.zeros(0)
-    trig = np.full(U, -1, dtype=np.int64)
-    counts = np.diff(u.pre_ptr)
-    has = np.flatnonzero(counts > 0)
-    if len(has):
-        # per transition, its pre slot of least share (the first of equals): a segmented arg-min
-        share = marked[u.pre_slot]
-        owner = np.repeat(np.arange(U), counts)
-        order = np.lexsort((np.arange(len(share)), share, owner))
-        firsts = order[np.searchsorted(owner[order], has)]
-        trig[has] = u.pre_slot[firsts]
-    listed = np.flatnonzero(trig >= 0)
-    order = listed[np.argsort(trig[listed], kind="stable")]
-    trig_u = order.astype(np.int64)
-    trig_ptr = np.searchsorted(trig[order], np.arange(S + 1)).astype(np.int64)
-    always = np.flatnonzero(trig < 0).astype(np.int64)
-    if sampled and len(listed):
-        use = float(marked[trig[listed]].sum()) + len(always) < U / 2
-    else:
-        use = U > 2 * S
-    return trig_ptr, trig_u, always, bool(use)
-
-
-def _trigger_demands(u: Unfolding, triggers: tuple, pre_word: np.ndarray, pre_m: np.ndarray,
-                     pre_t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(trig_rec, tdem_ptr, tdem)``: the demands of the listed transitions in
-    the order of ``trig_u``, so that the kernel checks the candidates of a
-    marked slot in one sequential read.  A demand of one token on the trigger
-    slot itself is left out (the slot is marked when its candidates are
-    checked).  Row *i* of ``trig_rec`` is ``(u, word, mask, count)``: the
-    transition at position *i* of ``trig_u`` and its first demand left, in
-    place (as ``pre_word``, ``pre_m``, ``pre_t``; ``(0, 0, 0)``, always met,
-    when none is left); rows ``tdem_ptr[i] .. tdem_ptr[i + 1] - 1`` of
-    ``tdem`` are its other demands, ``(word, mask, count)`` each.  All
-    ``uint64``.
-
-    >>> import cpn
-    >>> from cpn.unfold import unfold
-    >>> top = cpn.Module("M")
-    >>> p = top.place("p", cpn.UNIT, init=[()])
-    >>> q = top.place("q", cpn.UNIT, init=[(), ()])
-    >>> t = top.transition("t"); _ = top.arc(p, t, ()), top.arc(q, t, cpn.ms((), ()))
-    >>> u = unfold(cpn.Net(top))
-    >>> [int(s) for s in u.pre_slot], [int(c) for c in u.pre_count]
-    ([0, 1], [1, 2])
-    >>> trig = _triggers(u)  # t listed under slot 0 (p)
-    >>> rec, ptr, dem = _trigger_demands(u, trig, np.array([0, 0]), np.array([1, 6], dtype=np.uint64),
-    ...                                  np.array([1, 4], dtype=np.uint64))
-    >>> rec.tolist(), [int(x) for x in ptr], dem.tolist()  # q's demand of 2 (4 under mask 6) is left
-    ([[0, 0, 6, 4]], [0, 0], [])
-    """
-    trig_ptr, trig_u = triggers[0], triggers[1]
-    counts = np.diff(u.pre_ptr)
-    slot_of = np.repeat(np.arange(len(trig_ptr) - 1), np.diff(trig_ptr))  # trigger slot per position
-    # the pre rows of each listed transition, in trig_u order
-    lens = counts[trig_u]
-    starts = np.repeat(u.pre_ptr[trig_u], lens)
-    offs = np.arange(int(lens.sum())) - np.repeat(np.cumsum(lens) - lens, lens)
-    rows = starts + offs
-    pos = np.repeat(np.arange(len(trig_u)), lens)
-    keep = ~((u.pre_slot[rows] == slot_of[pos]) & (u.pre_count[rows] == 1))
-    rows, pos = rows[keep], pos[keep]
-    first = np.ones(len(rows), dtype=bool)
-    first[1:] = pos[1:] != pos[:-1]
-    rec = np.zeros((len(trig_u), 4), dtype=np.uint64)
-    rec[:, 0] = trig_u
-    rec[pos[first], 1] = pre_word[rows[first]]
-    rec[pos[first], 2] = pre_m[rows[first]]
-    rec[pos[first], 3] = pre_t[rows[first]]
-    rows, pos = rows[~first], pos[~first]
-    ptr = np.searchsorted(pos, np.arange(len(trig_u) + 1)).astype(np.uint64)
-    dem = np.empty((len(rows), 3), dtype=np.uint64)
-    dem[:, 0] = pre_word[rows]
-    dem[:, 1] = pre_m[rows]
-    dem[:, 2] = pre_t[rows]
-    return rec, ptr, dem
 
 
 def _table(size: int) -> np.ndarray:

@@ -1,17 +1,17 @@
 """The machine-code kernel of the compiled backend (numba).
 
 States are rows of ``uint64`` words; each slot (a place and colour of the
-unfolding) is a bit field of its own width inside one word (see
+unfolding) is a bit field of its own width inside one word, or shares one
+with the slots of its group of exclusive slots (see
 :mod:`analysis.explore.compiled.layout`).  The kernel expands nodes breadth-first:
 for each unfolded transition of the first priority group with an enabled
 one, it checks the demand, fires into a scratch row, hashes the row and
-finds or adds it in an open-addressing table (linear probing; an entry is
-one ``uint64``: the row hash's high 32 bits, a fingerprint, over its node
-number, 0 = empty; only an entry whose fingerprint matches has its node's
-row compared, so a look-up reads 8 bytes of the table and, when the row is
-there, one row).  Two nodes are in flight: the successors of the next
-node are made, and their table entries prefetched, before this node's are
-looked up, so that the table's memory reads overlap with work.  It stops at a node boundary when a buffer would
+finds or adds it in the open-addressing table of
+:mod:`analysis.explore.compiled.table` (an entry: a fingerprint or, for a
+short one-word row, the row itself, over the node).  Two nodes are in
+flight: the successors of the next node are made, and their table entries
+prefetched, before this node's are looked up, so that the table's memory
+reads overlap with work.  It stops at a node boundary when a buffer would
 overflow, a limit is reached or a count would not fit its field, and says
 which; the driver (:mod:`analysis.explore.compiled.explore`) grows the buffers,
 widens the fields or ends the run.
@@ -29,14 +29,12 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
-from llvmlite import ir
-from llvmlite.binding import llvm_version_info
-from numba import types
-from numba.core import cgutils
 from numba.cpython.unsafe.numbers import trailing_zeros
-from numba.extending import intrinsic
 
 from .symmetry import _least_image
+from .table import (  # noqa: F401 -- the table's functions, used here and by the kernel's callers
+    _GOLD, _LO, _M1, _M2, _entry, _hash_row, _hash_row3, _mix, _node_bits, _prefetch_row, _probe, _tag, _unlink,
+    find_packed, insert_rows, rebuild_table, unlink_rows)
 
 # status codes of expand()
 DONE = 0          # the frontier is empty: the space is complete
@@ -46,129 +44,7 @@ LIMIT_NODES = 3   # the next node would store more nodes than allowed
 LIMIT_ARCS = 4    # ... more arcs than allowed
 OVERFLOW = 5      # a count would not fit its field: info[0] is the slot
 
-_M1 = np.uint64(0xBF58476D1CE4E5B9)
-_M2 = np.uint64(0x94D049BB133111EB)
-_GOLD = np.uint64(0x9E3779B97F4A7C15)
-_LO = np.uint64(0xFFFFFFFF)  # an entry's node (its low 32 bits)
 MAX_NODES = (1 << 31) - 1    # the most nodes: arcs name them in int32, table entries in 32 bits
-
-
-# the intrinsic's name: mangled by the pointer type before LLVM's opaque pointers (LLVM 15)
-_PREFETCH = "llvm.prefetch.p0" if llvm_version_info >= (15,) else "llvm.prefetch.p0i8"
-
-
-@intrinsic
-def _prefetch_row(typingctx, a, i):
-    """Prefetch ``a[i, 0]`` (``a[i]`` of a 1-d array) into the caches (LLVM's
-    ``prefetch``: a hint that neither waits for the memory nor can fault)."""
-    sig = types.void(a, i)
-
-    def codegen(context, builder, signature, args):
-        aryty = signature.args[0]
-        ary = context.make_array(aryty)(context, builder, args[0])
-        zero = context.get_constant(types.intp, 0)
-        idx = builder.zext(args[1], ir.IntType(64)) if args[1].type.width < 64 else args[1]
-        ptr = cgutils.get_item_pointer(context, builder, aryty, ary, [idx] + [zero] * (aryty.ndim - 1),
-                                       wraparound=False)
-        i8p = ir.IntType(8).as_pointer()
-        i32 = ir.IntType(32)
-        fnty = ir.FunctionType(ir.VoidType(), [i8p, i32, i32, i32])
-        fn = cgutils.get_or_insert_function(builder.module, fnty, _PREFETCH)
-        # read (0), high locality (3), data cache (1)
-        builder.call(fn, [builder.bitcast(ptr, i8p), ir.Constant(i32, 0), ir.Constant(i32, 3), ir.Constant(i32, 1)])
-        return context.get_dummy_value()
-
-    return sig, codegen
-
-
-@njit(cache=True, inline="always")
-def _mix(h):
-    h ^= h >> np.uint64(30)
-    h *= _M1
-    h ^= h >> np.uint64(27)
-    h *= _M2
-    h ^= h >> np.uint64(31)
-    return h
-
-
-@njit(cache=True, inline="always")
-def _hash_row(states, r, nwords):
-    """The hash of row ``states[r]``, indexed in place rather than through a view (no
-    reference counting): each word is multiplied in and folded (one multiplication a word,
-    the fold keeping a difference in the top bits from cancelling out), and the result mixed
-    once.  On the MCC nets its slots and fingerprints are as distinct as a random function's."""
-    h = np.uint64(nwords)
-    for w in range(nwords):
-        h = (h ^ states[r, w]) * _GOLD
-        h ^= h >> np.uint64(32)
-    return _mix(h)
-
-
-@njit(cache=True, inline="always")
-def _entry(h, node):
-    """The table entry of node *node* (from 1) whose row hashes to *h*: the
-    hash's high 32 bits (a fingerprint) over the node, never 0."""
-    return (h >> np.uint64(32) << np.uint64(32)) | np.uint64(node)
-
-
-@njit(cache=True, inline="always")
-def _probe(table, tmask, h, states, rows, q, nwords):
-    """The position of row ``rows[q]`` in the table (an entry whose fingerprint
-    matches and whose node's row in *states* is equal), or of the empty entry
-    that ends its probe run; *h* is the row's hash."""
-    i = h & tmask
-    fp = h >> np.uint64(32)
-    while True:
-        e = table[i]
-        if e == 0:
-            return i
-        if e >> np.uint64(32) == fp:
-            r = np.int64(e & _LO) - 1
-            same = True
-            for w in range(nwords):
-                if states[r, w] != rows[q, w]:
-                    same = False
-                    break
-            if same:
-                return i
-        i = (i + np.uint64(1)) & tmask
-
-
-@njit(cache=True)
-def find_packed(table, states, nwords, row):
-    """The node (from 1) whose packed row equals *row* (a 1-row 2-d array), or 0."""
-    i = _probe(table, np.uint64(len(table) - 1), _hash_row(row, 0, nwords), states, row, 0, nwords)
-    return np.int64(table[i] & _LO)
-
-
-@njit(cache=True)
-def rebuild_table(states, nwords, n_states, table):
-    """Fill an empty *table* with rows ``0 .. n_states-1``."""
-    mask = np.uint64(len(table) - 1)
-    ahead = 16  # rows hashed and their entries prefetched before they are placed
-    hs = np.empty(ahead, dtype=np.uint64)
-    for r in range(min(ahead, n_states)):
-        hs[r] = _hash_row(states, r, nwords)
-        _prefetch_row(table, hs[r] & mask)
-    for r in range(n_states):
-        h = hs[r % ahead]
-        if r + ahead < n_states:
-            hs[r % ahead] = _hash_row(states, r + ahead, nwords)
-            _prefetch_row(table, hs[r % ahead] & mask)
-        i = h & mask
-        while table[i] != 0:
-            i = (i + np.uint64(1)) & mask
-        table[i] = _entry(h, r + 1)
-
-
-@njit(cache=True)
-def _unlink(states, nwords, table, r):
-    """Empty the table entry of row *r* (the last one added in its probe run)."""
-    mask = np.uint64(len(table) - 1)
-    i = _hash_row(states, r, nwords) & mask
-    while table[i] & _LO != np.uint64(r + 1):
-        i = (i + np.uint64(1)) & mask
-    table[i] = 0
 
 
 @njit(cache=True, inline="always")
@@ -191,47 +67,6 @@ def row_owners(states, n, slot_word, slot_shift, slot_mask, own_r, nparts, out):
         out[r] = np.int64(_mix(_row_lin(states, r, slot_word, slot_shift, slot_mask, own_r)) % np.uint64(nparts))
 
 
-@njit(cache=True)
-def insert_rows(states, nwords, table, counts, rows, parent_arc):
-    """Find or add each of *rows* (packed in this layout) as a node, in order;
-    the new ones are appended (no parent arc).  The caller makes room first.
-    Returns how many were new."""
-    mask = np.uint64(len(table) - 1)
-    n_states = counts[1]
-    added = 0
-    for q in range(rows.shape[0]):
-        h = _hash_row(rows, q, nwords)
-        i = _probe(table, mask, h, states, rows, q, nwords)
-        if table[i] != 0:
-            continue
-        for w in range(nwords):
-            states[n_states, w] = rows[q, w]
-        table[i] = _entry(h, n_states + 1)
-        parent_arc[n_states + 1] = 0
-        n_states += 1
-        added += 1
-    counts[1] = n_states
-    return added
-
-
-@njit(cache=True)
-def unlink_rows(states, nwords, table, lo, hi):
-    """Empty the table entries of rows ``hi-1`` down to ``lo`` (the newest first,
-    which restores a linear-probing table exactly)."""
-    for r in range(hi - 1, lo - 1, -1):
-        _unlink(states, nwords, table, r)
-
-
-@njit(cache=True, inline="always")
-def _hash_row3(a, b, r, nwords):
-    """:func:`_hash_row` of ``a[b, r]`` (a 3-d buffer), without making a view."""
-    h = np.uint64(nwords)
-    for w in range(nwords):
-        h = (h ^ a[b, r, w]) * _GOLD
-        h ^= h >> np.uint64(32)
-    return _mix(h)
-
-
 @njit(cache=True, inline="always")
 def _row_lin3(a, b, r, slot_word, slot_shift, slot_mask, own_r):
     """:func:`_row_lin` of ``a[b, r]`` (a 3-d buffer)."""
@@ -242,11 +77,11 @@ def _row_lin3(a, b, r, slot_word, slot_shift, slot_mask, own_r):
 
 
 @njit(cache=True)
-def _undo(states, nwords, table, parent_arc, s0, n_states, rank, elems, e0, n_elems):
+def _undo(states, nwords, table, parent_arc, s0, n_states, rank, elems, e0, n_elems, kb):
     """Undo a node's rows ``s0 ..`` and table entries (newest first: the table is restored
     exactly) and the ranks ``e0 ..`` it gave."""
     for r in range(n_states - 1, s0 - 1, -1):
-        _unlink(states, nwords, table, r)
+        _unlink(states, nwords, table, r, kb)
         parent_arc[r + 1] = 0
     for e in range(e0, n_elems):
         rank[elems[e]] = -1
@@ -267,20 +102,19 @@ def _read_back(cbits, w, cand, qb, nc):
 
 @njit(cache=True)
 def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bid, rank, elems,
-           group_of, pre_ptr, pre_word, pre_m, pre_t,
+           group_of, pre_ptr, pre_word, pre_m, pre_t, pre_span,
            eff_ptr, eff, eff_slot,
            inh_ptr, inh_lo, inh_hi, inh_weight, rst_ptr, rst_lo, rst_hi,
            slot_word, slot_shift, slot_mask, trig_ptr, trig_u, always_u, use_triggers, trig_rec, tdem_ptr, tdem,
-           bit_slot, limit_nodes, limit_arcs, max_nodes_in_batch, info,
+           bit_slot, grp_base, grp_slot, kb, limit_nodes, limit_arcs, max_nodes_in_batch, info,
            nparts, me, own_r, own_d, out_rows, out_owner, out_n, out_cache, sym_map):
     """Expand nodes from ``counts[0]`` (the next node, from 1) on.
 
     ``counts`` = [next node, states, arcs, elements]; ``out_start[k]`` is the
     first arc (0-based) of node *k*; ``parent_arc[k]`` the arc (from 1) that
     found node *k*; arcs store the target node and the binding element's rank
-    in order of first appearance (``rank[u]``, ``elems`` the inverse).  A
-    table entry is a fingerprint and a node (:func:`_entry`); the rows stay
-    in *states* only.
+    in order of first appearance (``rank[u]``, ``elems`` the inverse).  Table
+    entries: :mod:`.table` (*kb* > 0: entries hold their row).
 
     Enabling: with *use_triggers*, only the unfolded transitions listed under
     a marked slot (``trig_u[trig_ptr[s]:trig_ptr[s+1]]``, each under one slot
@@ -291,18 +125,18 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
     checked in one sequential read of ``trig_rec`` (per position of
     ``trig_u``: the transition and its first demand left, the trigger's own
     demand of one token being met) and, for the few with more, ``tdem``
-    (see :func:`analysis.explore.compiled.explore._trigger_demands`); the
-    enabled ones go into a bit set over *u*, read back in ascending order.
-    The enabled ones of the best
-    priority group (``group_of[u]``, ascending) occur, in order of *u*.  A
+    (:mod:`.demands`); the enabled ones go into a bit set over *u*, read
+    back in ascending order.  The enabled ones of the best priority group
+    (``group_of[u]``, ascending) occur, in order of *u*.  A
     node's successors are built and hashed, and their table entries
     prefetched, before any is looked up; and the next node's are made (into
     the other of two scratch buffers) before this node's are looked up, so
     the memory reads overlap with work.
 
-    Demands and effects come in place: ``pre_m``/``pre_t`` are a field's mask
-    and its demand shifted to the field (so ``row & m < t`` is "too few
-    tokens" without a shift); row *j* of ``eff`` is an effect's word, its
+    Demands and effects come in place: a demand is met when its field lies in
+    a range, ``(row & pre_m) - pre_t <= pre_span`` unsigned (as do ``trig_rec``
+    and ``tdem``: :mod:`.demands`); a group's field, found under its first
+    member, marks member ``grp_slot[grp_base[s] + value]``.  Row *j* of ``eff`` is an effect's word, its
     increase and decrease shifted likewise (one of them 0) and the field's
     mask, read together; every increase fits its field's mask (the driver
     widens first).
@@ -344,6 +178,12 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
     scratch = np.empty((2, W, nwords), dtype=np.uint64)
     cbits = np.zeros((U + 63) // 64 if use_triggers else 1, dtype=np.uint64)
     few_words = len(cbits) <= 64
+    grouped = len(grp_slot) > 0
+    more = len(tdem) > 0  # some candidate has demands past its first (merged) one
+    nb = _node_bits(kb)
+    nmask = (np.uint64(1) << nb) - np.uint64(1)
+    # entries that hold their row name at most nmask nodes (the driver then turns to fingerprints)
+    node_cap = min(limit_nodes, np.int64(nmask)) if kb else limit_nodes
     plain = len(inh_lo) == 0 and (U == 0 or group_of[U - 1] == group_of[0])  # (group_of ascends)
     resets = len(rst_lo) > 0
     sym_img = np.zeros((2, nwords), dtype=np.uint64)
@@ -370,6 +210,9 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
         if parted and n_out + U > out_rows.shape[0]:
             status = GROW
             break
+        if node_cap < limit_nodes and n_states + U + 1 > node_cap:
+            status = GROW  # entries that hold their row would name too many nodes
+            break
         # -- make the successors of node q = k + ahead into buffer qb: those of node k
         # first, then (ahead = 1) those of the next node, before node k's are looked up, so
         # that the memory reads of one overlap the work of the other (node q's row exists
@@ -392,17 +235,22 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
                 for w in range(nwords):
                     bits = states[cur, w]
                     while bits:
-                        s = bit_slot[(w << 6) + np.int64(trailing_zeros(bits))]
+                        s = bit_slot[(np.uint64(w) << np.uint64(6)) + trailing_zeros(bits)]
                         bits &= ~(slot_mask[s] << slot_shift[s])
-                        for i in range(np.uint64(trig_ptr[s]), np.uint64(trig_ptr[s + 1])):
+                        if grouped:
+                            g = grp_base[s]
+                            if g:  # a group's field: its value names the marked member
+                                s = grp_slot[g + ((states[cur, w] >> slot_shift[s]) & slot_mask[s])]
+                        for i in range(np.uint64(trig_ptr[s]), np.uint64(trig_ptr[s + np.uint64(1)])):
                             # (unsigned indices: no wrap-around code) the first demand without a
                             # branch, the others (rare) after it
-                            ok = states[cur, trig_rec[i, 1]] & trig_rec[i, 2] >= trig_rec[i, 3]
-                            if tdem_ptr[i] != tdem_ptr[i + np.uint64(1)]:
+                            rec = trig_rec[i, 0]
+                            ok = (states[cur, rec & _LO] & trig_rec[i, 1]) - trig_rec[i, 2] <= trig_rec[i, 3]
+                            if more and tdem_ptr[i] != tdem_ptr[i + np.uint64(1)]:
                                 for j in range(np.uint64(tdem_ptr[i]), np.uint64(tdem_ptr[i + np.uint64(1)])):
-                                    if states[cur, tdem[j, 0]] & tdem[j, 1] < tdem[j, 2]:
+                                    if (states[cur, tdem[j, 0]] & tdem[j, 1]) - tdem[j, 2] > tdem[j, 3]:
                                         ok = False
-                            t = trig_rec[i, 0]
+                            t = rec >> np.uint64(32)
                             cw = t >> np.uint64(6)
                             cbits[cw] |= np.uint64(ok) << (t & np.uint64(63))
                             summ |= np.uint64(ok) << (cw & np.uint64(63))
@@ -435,7 +283,7 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
                     ok = True
                     if not use_triggers:  # (with triggers, the demands are met already)
                         for j in range(pre_ptr[u], pre_ptr[u + 1]):
-                            if states[cur, pre_word[j]] & pre_m[j] < pre_t[j]:  # field < demand, both in place
+                            if (states[cur, pre_word[j]] & pre_m[j]) - pre_t[j] > pre_span[j]:  # outside the range
                                 ok = False
                                 break
                         if not ok:
@@ -536,30 +384,31 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
                     n_out += 1
                     dst = -n_out
             p = h & tmask
-            fp = h >> np.uint64(32)
+            tag = _tag(h, scratch[b, i, 0], kb)
             while dst == 0:
                 e = table[p]
                 if e == 0:
                     break
-                if e >> np.uint64(32) == fp:
-                    r = np.int64(e & _LO) - 1
+                if e >> nb == tag:
+                    r = np.int64(e & nmask) - 1
                     same = True
-                    for w in range(nwords):
-                        if states[r, w] != scratch[b, i, w]:
-                            same = False
-                            break
+                    if not kb:  # a fingerprint: the row itself is compared
+                        for w in range(nwords):
+                            if states[r, w] != scratch[b, i, w]:
+                                same = False
+                                break
                     if same:
                         dst = r + 1
                         break
                 p = (p + np.uint64(1)) & tmask
             if dst == 0:
-                if n_states == limit_nodes:
-                    stop = LIMIT_NODES
+                if n_states == node_cap:
+                    stop = LIMIT_NODES if node_cap == limit_nodes else GROW
                     break
                 r = n_states
                 for w in range(nwords):
                     states[r, w] = scratch[b, i, w]
-                table[p] = _entry(h, r + 1)
+                table[p] = (tag << nb) | np.uint64(r + 1)
                 n_states += 1
                 dst = r + 1
                 parent_arc[dst] = n_arcs + 1
@@ -575,7 +424,7 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
         if stop == 0 and limit_arcs >= 0 and n_arcs > limit_arcs:
             stop = LIMIT_ARCS
         if stop:
-            _undo(states, nwords, table, parent_arc, s0, n_states, rank, elems, e0, n_elems)
+            _undo(states, nwords, table, parent_arc, s0, n_states, rank, elems, e0, n_elems, kb)
             n_states = s0
             n_arcs = a0
             n_out = o0

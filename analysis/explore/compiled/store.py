@@ -24,12 +24,14 @@ class CompiledStore:
     read interface: node *n* is row ``n - 1``, decoded to a :class:`cpn.State`
     on demand."""
 
-    def __init__(self, unfolding: Unfolding, layout: Layout, states: np.ndarray, table: np.ndarray) -> None:
+    def __init__(self, unfolding: Unfolding, layout: Layout, states: np.ndarray, table: np.ndarray,
+                 key_bits: int = 0) -> None:
         self.unfolding = unfolding
         self.layout = layout
         self.rows = states
         self.rows.flags.writeable = False
         self._table = table
+        self._kb = key_bits  # entries hold their row (> 0) or a fingerprint (see kernel._probe)
         self._columns: dict[int, tuple[np.ndarray, tuple]] = {}
 
     def __len__(self) -> int:
@@ -40,7 +42,7 @@ class CompiledStore:
         lay = self.layout
         s_hi = len(lay.widths) if s_hi is None else s_hi
         out = np.zeros((hi - lo, s_hi - s_lo), dtype=np.int64)
-        packing.unpack_rows(self.rows, lo, hi, lay.word, lay.shift, lay.mask, s_lo, s_hi, out)
+        packing.unpack_rows(self.rows, lo, hi, lay.word, lay.shift, lay.mask, lay.code, s_lo, s_hi, out)
         return out
 
     def state_of(self, n: int) -> State:
@@ -68,8 +70,8 @@ class CompiledStore:
         if not self.layout.fits(counts):
             return None
         row = np.zeros((1, self.layout.nwords), dtype=np.uint64)
-        packing.pack_rows(counts.reshape(1, -1), row, self.layout.word, self.layout.shift)
-        n = int(K.find_packed(self._table, self.rows, self.layout.nwords, row))
+        packing.pack_rows(counts.reshape(1, -1), row, self.layout.word, self.layout.shift, self.layout.code)
+        n = int(K.find_packed(self._table, self.rows, self.layout.nwords, row, self._kb))
         return n if 1 <= n <= len(self.rows) else None
 
     def count_bounds(self) -> tuple | None:
@@ -83,7 +85,7 @@ class CompiledStore:
         S, P = len(lay.widths), len(u.place_lo) - 1
         slot_hi, slot_lo = np.zeros(S, dtype=np.int64), np.zeros(S, dtype=np.int64)
         place_hi, place_lo = np.zeros(P, dtype=np.int64), np.zeros(P, dtype=np.int64)
-        most = packing.count_bounds(self.rows, len(self), lay.word, lay.shift, lay.mask,
+        most = packing.count_bounds(self.rows, len(self), lay.word, lay.shift, lay.mask, lay.code,
                               np.asarray(u.place_lo, dtype=np.int64), slot_hi, slot_lo, place_hi, place_lo)
         values = u.slot_value
         integer, upper, lower = {}, {}, {}
@@ -93,6 +95,24 @@ class CompiledStore:
             upper[p] = {values[s]: int(slot_hi[s]) for s in range(a, b) if slot_hi[s] > 0}
             lower[p] = {values[s]: int(slot_lo[s]) for s in range(a, b) if slot_lo[s] > 0}
         return integer, upper, lower, int(most)
+
+    def _place_bits(self, s_lo: int, s_hi: int, step: int) -> np.ndarray:
+        """Per node, the fields of slots ``s_lo .. s_hi-1`` as integer columns (equal
+        columns, equal counts): the row's words under the slots' fields, or, when a field is
+        shared with other slots (a group of exclusive slots), the counts packed afresh."""
+        lay, n = self.layout, len(self)
+        if not lay.code[s_lo:s_hi].any():
+            words = np.unique(lay.word[s_lo:s_hi])
+            wmask = np.zeros(len(words), dtype=np.uint64)
+            for s in range(s_lo, s_hi):
+                wmask[np.searchsorted(words, lay.word[s])] |= lay.mask[s] << np.uint64(lay.shift[s])
+            return self.rows[:n][:, words] & wmask[None, :]
+        own = Layout(np.where(lay.code[s_lo:s_hi] == 0, lay.widths[s_lo:s_hi], 1))
+        keys = np.zeros((n, own.nwords), dtype=np.uint64)
+        for lo in range(0, n, step):
+            hi = min(n, lo + step)
+            packing.pack_rows(self.counts_of(lo, hi, s_lo, s_hi), keys[lo:hi], own.word, own.shift, own.code)
+        return keys
 
     def place_column(self, place: int) -> tuple[np.ndarray, Sequence[MultiSet]]:
         """``(ids, values)`` as :meth:`analysis.explore.store.StateStore.place_column`: the
@@ -129,12 +149,7 @@ class CompiledStore:
         else:
             # the place's bits of each packed row, word by word (its fields are side by side in the
             # rows): equal bits, equal multiset; rows grouped by a sort over these integer columns
-            lay = self.layout
-            words = np.unique(lay.word[s_lo:s_hi])
-            wmask = np.zeros(len(words), dtype=np.uint64)
-            for s in range(s_lo, s_hi):
-                wmask[np.searchsorted(words, lay.word[s])] |= lay.mask[s] << np.uint64(lay.shift[s])
-            keys = self.rows[:n][:, words] & wmask[None, :]
+            keys = self._place_bits(s_lo, s_hi, step)
             order = np.lexsort(keys.T[::-1])
             ordered = keys[order]
             new = np.ones(n, dtype=bool)
@@ -145,7 +160,8 @@ class CompiledStore:
             firsts = order[new]
             reps = self.rows[:n][firsts]
             out = np.zeros((len(firsts), s_hi - s_lo), dtype=np.int64)
-            packing.unpack_rows(reps, 0, len(firsts), lay.word, lay.shift, lay.mask, s_lo, s_hi, out)
+            lay = self.layout
+            packing.unpack_rows(reps, 0, len(firsts), lay.word, lay.shift, lay.mask, lay.code, s_lo, s_hi, out)
             rows = list(out)
         values = u.slot_value[s_lo:s_hi]
         multisets = tuple(MultiSet._make({values[j]: int(r[j]) for j in np.flatnonzero(r).tolist()}) for r in rows)

@@ -297,7 +297,7 @@ def expand_stubborn(states, nwords, table, counts, out_start, parent_arc, arc_ds
                 break
             back = False
             for i in range(nf):
-                n = np.int64(table[_probe(table, tmask, hs[i], states, states, n_states + i, nwords)] & _LO)
+                n = np.int64(table[_probe(table, tmask, hs[i], states, states, n_states + i, nwords, 0)] & _LO)
                 if n != 0 and n <= k:
                     back = True
                     break
@@ -318,7 +318,7 @@ def expand_stubborn(states, nwords, table, counts, out_start, parent_arc, arc_ds
             u = fire[i]
             src = s0 + i
             h = hs[i]
-            p = _probe(table, tmask, h, states, states, src, nwords)
+            p = _probe(table, tmask, h, states, states, src, nwords, 0)
             dst = np.int64(table[p] & _LO)
             if dst == 0:
                 if n_states == limit_nodes:
@@ -344,7 +344,7 @@ def expand_stubborn(states, nwords, table, counts, out_start, parent_arc, arc_ds
         if stop == 0 and limit_arcs >= 0 and n_arcs > limit_arcs:
             stop = LIMIT_ARCS
         if stop:
-            _undo(states, nwords, table, parent_arc, s0, n_states, rank, elems, e0, n_elems)
+            _undo(states, nwords, table, parent_arc, s0, n_states, rank, elems, e0, n_elems, 0)
             n_states = s0
             n_arcs = a0
             n_elems = e0

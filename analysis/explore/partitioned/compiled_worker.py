@@ -162,7 +162,8 @@ class CompiledPartitionWorker:
                 if not np.array_equal(widths, ex.layout.widths):
                     src, dst = Layout(widths), ex.layout
                     re = np.zeros((len(rows), dst.nwords), dtype=np.uint64)
-                    packing.repack(rows, len(rows), src.word, src.shift, src.mask, re, dst.word, dst.shift)
+                    packing.repack(rows, len(rows), src.word, src.shift, src.mask, src.code, re, dst.word, dst.shift,
+                                   dst.code)
                     rows = re
             if int(ex.counts[1]) + len(rows) > K.MAX_NODES:
                 raise _capacity_error(self.index)
@@ -192,7 +193,7 @@ class CompiledPartitionWorker:
                 widths, rows = self._level_out
                 lay = Layout(widths)
                 cnt = np.zeros((len(rows), len(lay.widths)), dtype=np.int64)
-                packing.unpack_rows(rows, 0, len(rows), lay.word, lay.shift, lay.mask, 0, len(lay.widths), cnt)
+                packing.unpack_rows(rows, 0, len(rows), lay.word, lay.shift, lay.mask, lay.code, 0, len(lay.widths), cnt)
                 self.graph_extra.append(cnt)
                 tgt[remote] = -(self._n_extra + (-dst[remote] - 1)) - 1
                 self._n_extra += len(rows)

@@ -272,7 +272,7 @@ def _unpack_rows(gathered: list[dict[str, Any]], net: cpn.Net, unfolding: Any,
         rows = p["rows"]
         S = len(lay.widths)
         counts = np.zeros((len(rows), S), dtype=np.int64)
-        packing.unpack_rows(rows, 0, len(rows), lay.word, lay.shift, lay.mask, 0, S, counts)
+        packing.unpack_rows(rows, 0, len(rows), lay.word, lay.shift, lay.mask, lay.code, 0, S, counts)
         if "extra" in p:
             counts = np.concatenate([counts, p["extra"]])
         markings = unfolding.markings
