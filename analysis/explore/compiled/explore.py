@@ -119,7 +119,9 @@ class CompiledExplorer:
             self._inh_weight = u.inh_weight.astype(np.uint64)  # below 2**62 (cpn.unfold)
             self._triggers = _triggers(u)
         self._bit_slot = _bit_slots(lay)
-        self._grp_base, self._grp_slot = _group_tables(lay)
+        grp_base, self._grp_slot = _group_tables(lay)
+        self._bit_gbase = grp_base[self._bit_slot]  # per bit, as the kernel's scan reads them
+        self._bit_fmask = (lay.mask << lay.shift)[self._bit_slot]
         pre = _demand_ranges(lay, u.pre_slot, u.pre_count)
         self._pre, self._pre_span = pre[:3], pre[3]
         self._pre_field = lay.lead[u.pre_slot]
@@ -153,8 +155,8 @@ class CompiledExplorer:
             self.arc_dst, self.arc_bid, self.rank, self.elems,
             self._group_of, u.pre_ptr, *self._pre, self._pre_span, self._eff_ptr, self._eff_rows, self._eff_slot,
             u.inh_ptr, u.inh_lo, u.inh_hi, self._inh_weight, u.rst_ptr, u.rst_lo, u.rst_hi,
-            lay.word, lay.shift, lay.mask, *self._triggers, *self._tdem, self._bit_slot, self._grp_base,
-            self._grp_slot, self.kb, limit_nodes, limit_arcs, batch, self.info,
+            lay.word, lay.shift, lay.mask, *self._triggers, *self._tdem, self._bit_slot, self._bit_fmask,
+            self._bit_gbase, self._grp_slot, self.kb, limit_nodes, limit_arcs, batch, self.info,
             self.nparts, self.me, self.own_r, self.own_d, self.out_rows, self.out_owner, self.out_n,
             self.out_cache, self.sym_map)
 

@@ -106,7 +106,7 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
            eff_ptr, eff, eff_slot,
            inh_ptr, inh_lo, inh_hi, inh_weight, rst_ptr, rst_lo, rst_hi,
            slot_word, slot_shift, slot_mask, trig_ptr, trig_u, always_u, use_triggers, trig_rec, tdem_ptr, tdem,
-           bit_slot, grp_base, grp_slot, kb, limit_nodes, limit_arcs, max_nodes_in_batch, info,
+           bit_slot, bit_fmask, bit_gbase, grp_slot, kb, limit_nodes, limit_arcs, max_nodes_in_batch, info,
            nparts, me, own_r, own_d, out_rows, out_owner, out_n, out_cache, sym_map):
     """Expand nodes from ``counts[0]`` (the next node, from 1) on.
 
@@ -136,7 +136,8 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
     Demands and effects come in place: a demand is met when its field lies in
     a range, ``(row & pre_m) - pre_t <= pre_span`` unsigned (as do ``trig_rec``
     and ``tdem``: :mod:`.demands`); a group's field, found under its first
-    member, marks member ``grp_slot[grp_base[s] + value]``.  Row *j* of ``eff`` is an effect's word, its
+    member, marks member ``grp_slot[bit_gbase[bit] + value]`` (``bit_fmask[bit]``:
+    the field of a bit, in place).  Row *j* of ``eff`` is an effect's word, its
     increase and decrease shifted likewise (one of them 0) and the field's
     mask, read together; every increase fits its field's mask (the driver
     widens first).
@@ -235,12 +236,14 @@ def expand(states, nwords, table, counts, out_start, parent_arc, arc_dst, arc_bi
                 for w in range(nwords):
                     bits = states[cur, w]
                     while bits:
-                        s = bit_slot[(np.uint64(w) << np.uint64(6)) + trailing_zeros(bits)]
-                        bits &= ~(slot_mask[s] << slot_shift[s])
+                        pos = (np.uint64(w) << np.uint64(6)) + trailing_zeros(bits)
+                        fm = bit_fmask[pos]  # (the next bit found waits on this load only)
+                        bits &= ~fm
+                        s = bit_slot[pos]
                         if grouped:
-                            g = grp_base[s]
+                            g = bit_gbase[pos]
                             if g:  # a group's field: its value names the marked member
-                                s = grp_slot[g + ((states[cur, w] >> slot_shift[s]) & slot_mask[s])]
+                                s = grp_slot[g + ((states[cur, w] & fm) >> slot_shift[s])]
                         for i in range(np.uint64(trig_ptr[s]), np.uint64(trig_ptr[s + np.uint64(1)])):
                             # (unsigned indices: no wrap-around code) the first demand without a
                             # branch, the others (rare) after it
