@@ -78,6 +78,8 @@ def load(path: str | os.PathLike, **overrides: Any) -> CPNToolsNet:
             data = f.read()
     except OSError as e:
         raise CPNToolsError(f"cannot read {p!r}: {e.strerror}") from None
+    except ValueError as e:  # a path no file can have (a null byte in it)
+        raise CPNToolsError(f"cannot read {p!r}: {e}") from None
     try:
         doc = parse_document(data)
     except CPNToolsError as e:

@@ -54,6 +54,8 @@ def load(path_or_file: str | os.PathLike | IO[Any], net_id: str | None = None) -
             data = f.read()
     except OSError as e:
         raise PNMLError(f"cannot read PNML file {os.fspath(path_or_file)!r}: {e.strerror}") from None  # type: ignore[arg-type]
+    except ValueError as e:  # a path no file can have (a null byte in it)
+        raise PNMLError(f"cannot read PNML file {os.fspath(path_or_file)!r}: {e}") from None  # type: ignore[arg-type]
     try:
         return loads(data, net_id)
     except PNMLError as e:

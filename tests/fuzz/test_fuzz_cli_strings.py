@@ -101,3 +101,10 @@ def test_fuzz_model_files(fuzz_count, tmp_path_factory, capsys, content, suffix)
     err = capsys.readouterr().err
     assert rc in (0, 1, 2, 3), (rc, err)
     assert "Traceback" not in err, err
+
+
+@pytest.mark.parametrize("spec", ["\x00nosuch.pnml", "a\x00.cpn"])
+def test_a_null_byte_in_a_model_path_is_a_clear_error(spec):
+    # found by test_fuzz_model_strings_long: open() raised a bare ValueError("embedded null byte")
+    with pytest.raises(cpn.CPNError, match="cannot read .*embedded null byte"):
+        load_model(spec, {})
