@@ -175,6 +175,11 @@ def test_a_demand_past_its_field_is_never_met():
         ss, ex = _explore(net, compact=compact)
         assert ex.layout.nwords == 1
         assert ss.num_nodes == 2 and ss.num_arcs == 1
+    # the stubborn kernel reads the same demand arrays (it found 1 node and 1 arc, a self-loop, before)
+    from analysis.explore.compiled.stubborn import stubborn_state_space
+
+    ss, _ = stubborn_state_space(net, unfold(net))
+    assert (ss.num_nodes, ss.num_arcs) == (2, 1)
 
 
 RANDOM = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
