@@ -111,7 +111,7 @@ def invariants(u: Any, budget: int = BUDGET) -> list[frozenset]:
     return list(found)
 
 
-_CACHE: "weakref.WeakKeyDictionary[Any, list]" = weakref.WeakKeyDictionary()
+_CACHE: "weakref.WeakKeyDictionary[Any, tuple]" = weakref.WeakKeyDictionary()  # unfolding -> (budget, groups)
 
 
 def exclusive_groups(u: Any, budget: int = BUDGET) -> list[tuple[int, ...]]:
@@ -121,12 +121,11 @@ def exclusive_groups(u: Any, budget: int = BUDGET) -> list[tuple[int, ...]]:
     ``k.bit_length()`` bits instead of *k*.  Each group's slots ascend; groups
     come in the order of their first slot.  Worked out once per unfolding (as
     the unfolding itself, load-time work: :func:`cpn.unfold.unfold`)."""
-    key = (budget,)
     got = _CACHE.get(u)
-    if got is not None and got[0] == key:
+    if got is not None and got[0] == budget:
         return list(got[1])
     groups = _choose(u, budget)
-    _CACHE[u] = (key, tuple(groups))
+    _CACHE[u] = (budget, tuple(groups))
     return groups
 
 
