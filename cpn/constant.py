@@ -94,7 +94,7 @@ class ConstantTransition:
                 L[p] = self._new_multiset(M[p], takes, gives)
             yield _tnew(BindingElement, (self.instance, ())), _tnew(State, (tuple(L), 0))
 
-    def explore(self, I: Any, X: dict, M: tuple, PK: tuple) -> Iterator[tuple]:
+    def explore(self, I: Any, X: dict, M: tuple, PK: tuple, O: list) -> None:
         if not self.enabled(M):
             return
         K = list(PK)
@@ -109,7 +109,7 @@ class ConstantTransition:
                     memo.clear()
                 memo[old] = j
             K[p] = j
-        yield (self.instance, ()), tuple(K)
+        O.append(((self.instance, ()), tuple(K)))
 
     @staticmethod
     def _new_multiset(m: MultiSet, takes: tuple, gives: tuple) -> MultiSet:

@@ -13,12 +13,14 @@ One transition instance's functions, each chosen by a :class:`Mode`:
   timed: its hash made when first asked for);
 * ``succ(M)`` (:attr:`Mode.SUCC`, untimed nets) is the enumeration fused with
   firing, yielding ``(binding element, state)``;
-* ``explore(I, X, M, PK)`` (:attr:`Mode.EXPLORE`, untimed nets) is fused too
+* ``explore(I, X, M, PK, O)`` (:attr:`Mode.EXPLORE`, untimed nets) is fused too
   and interns the written places through a state store's per-place
   ``intern_counts(counts, hash) -> id`` functions *I*, with memos *X*
   (:class:`PlaceMemo`: old id -> values moved -> new id) for the places the
-  plan marks ``memo``; it yields ``((transition, values), successor key)``,
-  the key written as one tuple display for a net of at most
+  plan marks ``memo``; it appends ``((transition, values), successor key)``
+  to the list *O* (a plain function, not a generator: an explorer wants the
+  list, and a generator's resumption per successor cost more than the
+  append), the key written as one tuple display for a net of at most
   :data:`KEY_TUPLE_PLACES` places;
 * ``prefix(M)`` (:attr:`Mode.PREFIX`, when the plan has
   :attr:`~cpn.binding_plan.BindingPlan.occurrence_enumerations`) is ``enum``
@@ -224,7 +226,7 @@ class _Emitter:
         if mode is Mode.PREFIX:
             steps, variables = steps[:plan.enabling_steps], plan.prefix_variables
         if mode is Mode.EXPLORE:
-            self.emit(0, "def explore(I, X, M, PK):")
+            self.emit(0, "def explore(I, X, M, PK, O):")
         elif mode is Mode.PREFIX:
             self.emit(0, "def prefix(M):")
         else:
@@ -236,6 +238,7 @@ class _Emitter:
         for pidx in plan.input_places:
             self.emit(depth, f"_P{pidx} = M[{pidx}]._d")
         if mode is Mode.EXPLORE:
+            self.emit(depth, "_out = O.append")
             for pidx in sorted(plan.written):
                 self.emit(depth, f"_I{pidx} = I[{pidx}]")
             for pidx in sorted(plan.memo_places):
@@ -266,7 +269,7 @@ class _Emitter:
         btuple = "(" + "".join(self.vname(v) + ", " for v in variables) + ")"
         if mode is Mode.EXPLORE:
             self.firing(depth, mode, evaluated)
-            self.emit(depth, f"yield (_T, {btuple}), {self.key_code()}")
+            self.emit(depth, f"_out(((_T, {btuple}), {self.key_code()}))")
         elif mode is Mode.SUCC:
             self.firing(depth, mode, evaluated)
             self.emit(depth, f"yield _tnew(_BE, (_T, {btuple})), _tnew(_State, (tuple(L), 0))")

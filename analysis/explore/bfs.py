@@ -160,10 +160,16 @@ class BreadthFirst:
         out_start, parent_arc = self.out_start, self.parent_arc
         node, add, state = store.node_lookup(), store.add, store.state
         intern = arcs.intern
-        ids = arcs._ids
-        src_app, dst_app, bid_app = arcs.src.append, arcs.dst.append, arcs.bid.append
+        ids_get = arcs._ids.get
+        dst = arcs.dst
+        # a node's sources go in at once when it is done (one extend, not an append per arc)
+        src_ext, dst_app, bid_app = arcs.src.extend, dst.append, arcs.bid.append
+        one = array("i", [0])
         par_app = parent_arc.append
         successors = self.successors
+        # without branching or condensation, successors() is the system's own call: made here
+        direct = self.branching is None and not self.condense and type(self).successors is BreadthFirst.successors
+        successor_keys, key_of, marking = self.system.successor_keys, store.key_of, store.marking
         limit_nodes = max_nodes if max_nodes is not None else -1
         limit_arcs = max_arcs if max_arcs is not None else -1
         deadline = t0 + max_seconds if max_seconds is not None else None
@@ -172,7 +178,8 @@ class BreadthFirst:
         show_after = _progress_start(progress, t0)
         next_tick = 0
         k = len(out_start) - 1  # the next node to expand
-        nodes_before = len(store)
+        count = len(store)      # the nodes stored
+        nodes_before = count
         elems_before = len(arcs.elements)
         stop_reason: str | None = None
         # States are acyclic data; the cyclic collector would only rescan the
@@ -180,39 +187,46 @@ class BreadthFirst:
         gc_was_enabled = gc.isenabled()
         gc.disable()
         try:
-            while k <= len(store):
-                nodes_before = len(store)
+            while k <= count:
+                nodes_before = count
                 elems_before = len(arcs.elements)
                 found = False
-                for be, key in successors(k):
+                if direct:
+                    key = key_of(k)
+                    out = successor_keys(marking(key), key, store)
+                else:
+                    out = successors(k)
+                for be, key in out:
                     n = node(key)
                     if n is None:
-                        if len(store) == limit_nodes:
+                        if count == limit_nodes:
                             stop_reason = "max_nodes"
                             break
                         n = add(key)
-                        par_app(len(arcs.src) + 1)
+                        count += 1
+                        par_app(len(dst) + 1)
                         if stop is not None and stop(state(key)):
                             found = True
-                    b = ids.get(be)
+                    b = ids_get(be)
                     if b is None:
                         b = intern(be)
-                    src_app(k)
                     dst_app(n)
                     bid_app(b)
-                if stop_reason is None and limit_arcs >= 0 and len(arcs.src) > limit_arcs:
+                if stop_reason is None and limit_arcs >= 0 and len(dst) > limit_arcs:
                     stop_reason = "max_arcs"
                 if stop_reason is not None:
                     self._rollback(nodes_before, elems_before)
                     break
-                out_start.append(len(arcs.src))
+                one[0] = k
+                src_ext(one * (len(dst) - out_start[-1]))
+                out_start.append(len(dst))
                 k += 1
                 if found:
                     stop_reason = "predicate"
                     break
                 if show_after is not None or deadline is not None:
                     now = _time.perf_counter()
-                    if deadline is not None and now >= deadline and k <= len(store):
+                    if deadline is not None and now >= deadline and k <= count:
                         stop_reason = "max_seconds"
                         break
                     if show_after is not None and now >= show_after:

@@ -130,7 +130,12 @@ class PlaceTable:
 
     def _sorted(self, d: dict) -> dict:
         """*d* with its values in colour-set order (values outside it last)."""
-        get, last = self._order.get, len(self._order)  # type: ignore[union-attr]
+        order = self._order
+        try:  # the rank as a C-level key: no Python call per value
+            return {v: d[v] for v in sorted(d, key=order.__getitem__)}  # type: ignore[union-attr]
+        except (KeyError, TypeError):  # a value outside the colour set, or unhashable: the general sort
+            pass
+        get, last = order.get, len(order)  # type: ignore[union-attr]
         return dict(sorted(d.items(), key=lambda item: get(item[0], last)))
 
     def _new(self, m: MultiSet) -> int:
@@ -222,7 +227,10 @@ class StateStore:
 
     def marking(self, key: tuple) -> tuple:
         """The marking (tuple of canonical multisets) of *key*."""
-        return tuple(map(_getitem, self._by_id, key[:-1]))  # (a key may name fewer places than the store has)
+        by_id = self._by_id
+        if len(key) > len(by_id):  # map() stops at the places: the time is left out
+            return tuple(map(_getitem, by_id, key))
+        return tuple(map(_getitem, by_id, key[:-1]))  # (a key may name fewer places than the store has)
 
     def state(self, key: tuple) -> State:
         """The state of *key*, made of the canonical multisets."""
