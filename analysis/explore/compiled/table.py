@@ -181,8 +181,17 @@ def insert_rows(states, nwords, table, counts, rows, parent_arc):
     mask = np.uint64(len(table) - 1)
     n_states = counts[1]
     added = 0
-    for q in range(rows.shape[0]):
-        h = _hash_row(rows, q, nwords)
+    nq = rows.shape[0]
+    ahead = 16  # rows hashed and their entries prefetched before they are looked up (as rebuild_table)
+    hs = np.empty(ahead, dtype=np.uint64)
+    for q in range(min(ahead, nq)):
+        hs[q] = _hash_row(rows, q, nwords)
+        _prefetch_row(table, hs[q] & mask)
+    for q in range(nq):
+        h = hs[q % ahead]
+        if q + ahead < nq:
+            hs[q % ahead] = _hash_row(rows, q + ahead, nwords)
+            _prefetch_row(table, hs[q % ahead] & mask)
         i = _probe(table, mask, h, states, rows, q, nwords, 0)
         if table[i] != 0:
             continue
