@@ -83,13 +83,16 @@ class PartitionHost:
 
     def setup(self, spec: ModelSpec, index: int, partitions: int, keep: str, condense: bool,
               explorer: str = "python") -> int:
-        self.worker = None
+        self.clear()
         self.worker = make_worker(spec, index, partitions, keep, condense, explorer)
         return os.getpid()
 
     def clear(self) -> int:
-        """Drop the worker (an idle host of a pool)."""
+        """Drop the worker (an idle host of a pool), releasing what it holds (shared segments)."""
+        close = getattr(self.worker, "close", None)
         self.worker = None
+        if close is not None:
+            close()
         return os.getpid()
 
     def run(self, method: str, *args: Any) -> Any:
@@ -107,6 +110,7 @@ def _process_main(conn: Any) -> None:
         except (EOFError, OSError, KeyboardInterrupt):
             return
         if msg is None:
+            host.clear()
             return
         kind, method, args = msg
         try:
@@ -143,6 +147,7 @@ class ProcessBackend(Backend):
         self.start_timeout = start_timeout
         self.procs: list[Any] = []
         self.conns: list[Any] = []
+        self.explorer = "python"
 
     def start(self, spec: ModelSpec, partitions: int, keep: str, condense: bool, explorer: str = "python") -> None:
         import multiprocessing as mp
@@ -159,6 +164,7 @@ class ProcessBackend(Backend):
             self.procs.append(p)
             self.conns.append(parent)
         self.partitions = partitions
+        self.explorer = explorer
         for i, c in enumerate(self.conns):
             c.send(("setup", None, (spec, i, partitions, keep, condense, explorer)) if i < partitions
                    else ("clear", None, ()))
@@ -184,6 +190,16 @@ class ProcessBackend(Backend):
         for i, c in enumerate(conns):
             c.send(("run", method, args[i] if args else ()))
         return [self._result(i, c) for i, c in enumerate(conns)]
+
+    def exchange(self) -> list[int]:
+        """Route every out-box to its owner: compiled partitions pass packed rows
+        through shared memory (:mod:`.shared_boxes`), the coordinator only their
+        references; Python partitions send encoded states through the pipes."""
+        if self.explorer != "compiled":
+            return super().exchange()
+        P = self.partitions
+        boxes = self.call("take_outboxes", [(True, True)] * P)
+        return self.call("receive", [tuple(boxes[i][j] for i in range(P)) for j in range(P)])
 
     def close(self) -> None:
         for c in self.conns:

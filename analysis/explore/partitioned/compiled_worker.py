@@ -28,6 +28,7 @@ from ..compiled import kernel as K
 from ..compiled import packing
 from ..compiled.explore import CompiledExplorer
 from ..compiled.layout import Layout
+from .shared_boxes import BoxReader, BoxWriter, is_shared
 from .spec import ModelSpec
 
 __all__ = ["CompiledPartitionWorker"]
@@ -70,6 +71,8 @@ class CompiledPartitionWorker:
         self._n_extra = 0
         self._level_out: tuple | None = None
         self._mark: tuple[int, int] | None = None
+        self._writer: BoxWriter | None = None  # shared out-boxes (the processes backend)
+        self._reader: BoxReader | None = None
 
     # -- rounds -------------------------------------------------------------
     @property
@@ -119,7 +122,10 @@ class CompiledPartitionWorker:
                 return int(ex.counts[2]), int(ex.counts[0]) - k0, False
         return int(ex.counts[2]), int(ex.counts[0]) - k0, True
 
-    def take_outboxes(self, encode: bool = True) -> tuple:
+    def take_outboxes(self, encode: bool = True, shared: bool = False) -> tuple:
+        """Per partition, the batch ``(widths, rows)`` of this level's successors it owns
+        (``None`` for this one); with *shared*, the rows are in a shared-memory segment
+        and the batch holds its reference (:mod:`.shared_boxes`)."""
         ex = self.ex
         n = int(ex.out_n[0])
         widths = ex.layout.widths.copy()
@@ -142,16 +148,26 @@ class CompiledPartitionWorker:
             b = parts[j]
             self.sent_bytes += b.nbytes
             self.sent_rows += len(b)
-            out.append((widths, b))
+            if shared and len(b):
+                if self._writer is None:
+                    self._writer = BoxWriter()
+                out.append((widths, self._writer.put(j, b)))
+            else:
+                out.append((widths, b))
         ex.out_n[0] = 0
         return tuple(out)
 
     def receive(self, *batches: Any) -> int:
+        """Store the new states of the batches (``batches[i]`` from partition *i*)."""
         ex = self.ex
-        for batch in batches:
+        for source, batch in enumerate(batches):
             if batch is None:
                 continue
             widths, rows = batch
+            if is_shared(rows):
+                if self._reader is None:
+                    self._reader = BoxReader()
+                rows = self._reader.get(source, rows)
             if len(rows) == 0:
                 continue
             widths = np.asarray(widths, dtype=np.int64)
@@ -170,7 +186,16 @@ class CompiledPartitionWorker:
             ex.reserve(len(rows))
             K.insert_rows(ex.states, ex.layout.nwords, ex.table, ex.counts, np.ascontiguousarray(rows),
                           ex.parent_arc)
+            del rows  # a view of a shared segment must not outlive the round
         return int(ex.counts[1]) - self.level_start[-1]
+
+    def close(self) -> None:
+        """Release the shared segments (the host drops this worker)."""
+        if self._reader is not None:
+            self._reader.close()
+        if self._writer is not None:
+            self._writer.close()
+        self._reader = self._writer = None
 
     def commit(self) -> int:
         ex = self.ex
