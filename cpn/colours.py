@@ -1001,8 +1001,8 @@ def product_components(cs: ColourSet) -> tuple[ColourSet, ...] | None:
 
 def membership_code(cs: ColourSet, v: str, fallback: str) -> str | None:
     """Python source of a test equivalent to ``v in cs`` (*v* a local name) for the simple
-    colour sets -- ints (with their bounds), strings, booleans, and products of those --
-    or None.  *fallback* is the source of the general test (``v in <the colour set>``),
+    colour sets -- ints (with their bounds), indexes, strings, booleans, and products of
+    those -- or None.  *fallback* is the source of the general test (``v in <the colour set>``),
     used for a value of a product colour set that is not a plain tuple (a tuple
     subclass may iterate differently).  The generated code inlines it.
 
@@ -1016,6 +1016,8 @@ def membership_code(cs: ColourSet, v: str, fallback: str) -> str | None:
         return f"isinstance({v}, str)"
     if t is _Bool:
         return f"isinstance({v}, bool)"
+    if t is _Index:
+        return f"(isinstance({v}, int) and {v}.__class__ is not bool and {cs.lo!r} <= {v} <= {cs.hi!r})"  # type: ignore[attr-defined]
     if t is _Int:
         parts = [f"isinstance({v}, int)", f"{v}.__class__ is not bool"]
         if cs.lo is not None:  # type: ignore[attr-defined]

@@ -388,16 +388,27 @@ class _Emitter:
                 evaluated[(pidx, i)] = e
                 exprs.append(e)
                 self.emit(depth, f"_acc({m}, {e}, {k})")
-        fail = "".join(f"_incs({e}, {incs}); " for e in exprs) + fail
         if timed:
             r = self.tmp("_r")
             self.emit(depth, f"{r} = _ready({d}, {m})")
-            self.emit(depth, f"if {r} is None: {fail}")
+            self.emit(depth, f"if {r} is None:")
+            self.failure(depth + 1, exprs, dc, incs, fail)
             if dc.early is not None:
                 self.emit(depth, f"{r} = {r} - {dc.early!r}")
             self.emit(depth, f"if {r} > _rt: _rt = {r}")
         else:
-            self.emit(depth, f"if not _covers({d}, {m}): {fail}")
+            self.emit(depth, f"if not _covers({d}, {m}):")
+            self.failure(depth + 1, exprs, dc, incs, fail)
+
+    def failure(self, depth: int, exprs: list[str], dc: Any, incs: str, fail: str) -> None:
+        """An uncovered demand: raise if an input expression asked for a token outside the
+        place's colour set (the test inline for a plain value: the call only to raise, so a
+        binding that merely fails costs no call), else *fail*."""
+        if exprs:
+            member = self.const(member_test(dc.colour_set), "_in")
+            for e in exprs:
+                self.emit(depth, f"if isinstance({e}, _MSType) or {self.not_member(e, member)}: _incs({e}, {incs})")
+        self.emit(depth, fail)
 
     # -- firing -----------------------------------------------------------
     def applier(self) -> str:

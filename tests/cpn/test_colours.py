@@ -100,3 +100,19 @@ def test_check_message_names_value_and_set():
     ph = colours.index("PH", 1, 3)
     with pytest.raises(ColourError, match=r"place 'P': 7 is not in colour set PH \(index ph\(1\)\.\.ph\(3\)\)"):
         ph.check(7, "place 'P'")
+
+
+def test_membership_code_of_indexes_and_their_products_agrees_with_in():
+    from cpn.colours import membership_code
+
+    ph = colours.index("PHM", 1, 3)
+    other = colours.index("QM", 2, 9)
+    pp = colours.product("PPM", ph, other)
+    tricky = [0, 1, 2, 3, 4, 9, 10, -1, True, False, 1.0, 2.5, ph(2), other(5), "1", None, (1, 2), [1]]
+    pairs = [(a, b) for a in tricky for b in tricky[:12]] + [(1, 2, 3), (1,), (), [1, 2]]
+    for cs, values in ((ph, tricky), (other, tricky), (pp, pairs)):
+        code = membership_code(cs, "v", "v in cs")
+        assert code is not None
+        test = eval(f"lambda v, cs: {code}")  # noqa: S307 -- source made from the colour set
+        for v in values:
+            assert test(v, cs) == (v in cs), (cs.name, v)

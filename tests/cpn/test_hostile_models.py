@@ -225,3 +225,40 @@ def test_simulating_an_untimed_net_until_a_time_is_refused_not_a_hang():
             sim.run(until=bad, steps=1)
     with pytest.raises(SimulationError, match="seed"):
         Simulator(cpn.Net(top), seed=-1)
+
+
+def _two_arcs(second, timed: bool = False):
+    """Place B of PH x PH (timed or not) with two input arcs to T: the pattern (p, q) and *second*."""
+    PP = colours.product("PP", PH, PH, timed=timed)
+    p, q = var("p", PH), var("q", PH)
+    top = cpn.Module("M")
+    b = top.place("B", PP, init=ms((PH(1), PH(2)), (PH(2), PH(3))))
+    t = top.transition("T")
+    top.arc(b, t, (p, q))
+    top.arc(b, t, second)
+    top.arc(t, top.place("C", PH), p)
+    return cpn.Net(top)
+
+
+@pytest.mark.parametrize("timed", [False, True])
+@pytest.mark.parametrize("second, bad", [
+    (lambda p, q: (q, 7), "(ph(2), 7)"),                     # a plain value: the inline colour-set test
+    (lambda p, q: ms((q, PH(3)), (p, 7)), "(ph(1), 7)"),     # a multiset: every value checked
+    (lambda p, q: (q, True), "(ph(2), True)"),               # True == 1, but not an index value
+])
+def test_a_second_input_expression_outside_the_colour_set(second, bad, timed):
+    # the demand of two arcs on one place is not covered: the value outside the colour set is
+    # named, never taken for a binding that merely fails
+    with pytest.raises(ColourError, match=r"M'T 1 takes token .* from place M'B 1") as e:
+        state_space(_two_arcs(second, timed), backend="python")
+    assert bad in str(e.value)
+
+
+@pytest.mark.parametrize("timed", [False, True])
+def test_a_second_input_expression_inside_the_colour_set_only_disables(timed):
+    # (q, p) is in PP but not on B: the demand fails quietly and T never occurs
+    ss = state_space(_two_arcs(lambda p, q: (q, p), timed), backend="python")
+    assert (ss.num_nodes, ss.num_arcs) == (1, 0)
+    # ... and (q, q+1) is there for the binding (1, 2): T occurs once
+    ss = state_space(_two_arcs(lambda p, q: (q, PH.succ(q)), timed), backend="python")
+    assert (ss.num_nodes, ss.num_arcs) == (2, 1)
