@@ -141,16 +141,27 @@ def find_packed(table, states, nwords, row, kb):
     return np.int64(table[i] & ((np.uint64(1) << _node_bits(kb)) - np.uint64(1)))
 
 
+_AHEAD = 16  # rows hashed, and their table entries prefetched, before they are placed or looked up
+
+
+@njit(cache=True)
+def _ahead_ring(rows, n, nwords, table, mask):
+    """The hashes of rows ``0 .. _AHEAD-1``, their table entries prefetched: a ring that the
+    caller's loop refills ``_AHEAD`` rows ahead of the row it places or looks up."""
+    hs = np.empty(_AHEAD, dtype=np.uint64)
+    for r in range(min(_AHEAD, n)):
+        hs[r] = _hash_row(rows, r, nwords)
+        _prefetch_row(table, hs[r] & mask)
+    return hs
+
+
 @njit(cache=True)
 def rebuild_table(states, nwords, n_states, table, kb):
     """Fill an empty *table* with rows ``0 .. n_states-1`` (entries as :func:`_probe` reads them)."""
     nb = _node_bits(kb)
     mask = np.uint64(len(table) - 1)
-    ahead = 16  # rows hashed and their entries prefetched before they are placed
-    hs = np.empty(ahead, dtype=np.uint64)
-    for r in range(min(ahead, n_states)):
-        hs[r] = _hash_row(states, r, nwords)
-        _prefetch_row(table, hs[r] & mask)
+    ahead = _AHEAD
+    hs = _ahead_ring(states, n_states, nwords, table, mask)
     for r in range(n_states):
         h = hs[r % ahead]
         if r + ahead < n_states:
@@ -182,11 +193,10 @@ def insert_rows(states, nwords, table, counts, rows, parent_arc):
     n_states = counts[1]
     added = 0
     nq = rows.shape[0]
-    ahead = 16  # rows hashed and their entries prefetched before they are looked up (as rebuild_table)
-    hs = np.empty(ahead, dtype=np.uint64)
-    for q in range(min(ahead, nq)):
-        hs[q] = _hash_row(rows, q, nwords)
-        _prefetch_row(table, hs[q] & mask)
+    ahead = _AHEAD
+    hs = _ahead_ring(rows, nq, nwords, table, mask)
+    # (the ring's refill is written out here as in rebuild_table: as a numba function of its
+    # own, inlined or not, the loop took 0.54-0.70 s against 0.33-0.36 s on FMS-PT-00005's rows)
     for q in range(nq):
         h = hs[q % ahead]
         if q + ahead < nq:
