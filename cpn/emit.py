@@ -201,7 +201,7 @@ class _Emitter:
         return f"_K{pidx}" if self.key_tuple else f"K[{pidx}]"
 
     def key_code(self) -> str:
-        """The successor key explore() yields: the parent's ids, the written places' new ones."""
+        """The successor key explore() appends: the parent's ids, the written places' new ones."""
         if not self.key_tuple:
             return "tuple(K)"
         written = self.plan.written

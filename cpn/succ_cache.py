@@ -255,7 +255,7 @@ def _replay_source(ins: tuple, absolute: tuple, added: tuple, places: int) -> st
         lines.append(f"        _n{p} = _s{p}.get(key[{p}])")
         lines.append(f"        if _n{p} is None: _n{p} = _add({p}, key[{p}], _d{p}, _s{p})")
         new[p] = f"_n{p}"
-    if places <= KEY_TUPLE_PLACES:
+    if 0 < places <= KEY_TUPLE_PLACES:  # (as cpn.emit: a net of no places keeps the list, whose key is (time,))
         ids = [new.get(p, f"key[{p}]") for p in range(places)] + [f"key[{places}]"]
         lines.append(f"        app((_l, ({', '.join(ids)})))")
     else:

@@ -17,7 +17,8 @@ of :class:`analysis.explore.store.StateStore`.  It runs in two modes:
 
 Both modes take successors from one place, :meth:`BreadthFirst.successors`
 (the system's ``successor_keys``, with time condensation and the branching
-options applied), so they explore the same graph.
+options applied), so they explore the same graph; without either option,
+:meth:`BreadthFirst.run` makes that same call itself.
 
 >>> import cpn
 >>> from models.classic.philosophers import coloured
@@ -178,6 +179,7 @@ class BreadthFirst:
         show_after = _progress_start(progress, t0)
         next_tick = 0
         k = len(out_start) - 1  # the next node to expand
+        cur = k - 1             # the node whose expansion began last (finished once out_start has its end)
         count = len(store)      # the nodes stored
         nodes_before = count
         elems_before = len(arcs.elements)
@@ -190,6 +192,7 @@ class BreadthFirst:
             while k <= count:
                 nodes_before = count
                 elems_before = len(arcs.elements)
+                cur = k  # last: an interruption before this line finds no node begun
                 found = False
                 if direct:
                     key = key_of(k)
@@ -240,10 +243,12 @@ class BreadthFirst:
                             next_tick = k + 256
         except KeyboardInterrupt:
             stop_reason = "interrupted"
-            if len(out_start) - 1 == k:  # node k was not finished
+            if len(out_start) - 1 == cur:  # node cur was begun and not finished: undo it
                 self._rollback(nodes_before, elems_before)
-            else:
-                arcs.truncate(out_start[-1], elems_before)
+        except BaseException:  # an error (the stop predicate's, the model's): no half-expanded node stays
+            if len(out_start) - 1 == cur:
+                self._rollback(nodes_before, elems_before)
+            raise
         finally:
             if gc_was_enabled:
                 gc.enable()

@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 from analysis import partitioned_state_space, state_space
-from analysis.explore.partitioned import ModelSpec, ProcessBackend
+from analysis.explore.partitioned import ModelSpec, ProcessBackend, shared_boxes
+from analysis.explore.partitioned.backends import InlineBackend
 from analysis.explore.partitioned.shared_boxes import BoxReader, BoxWriter, is_shared
 
 
@@ -71,3 +72,45 @@ def test_processes_runs_through_shared_boxes_leave_nothing_behind():
         assert (g.num_nodes, g.num_arcs, len(g.dead_markings())) == (ref.num_nodes, ref.num_arcs,
                                                                      len(ref.dead_markings()))
     assert set(os.listdir("/dev/shm")) - before == set()
+
+
+def _no_room(fd, offset, size):
+    raise OSError(28, "No space left on device")
+
+
+def test_no_room_in_shared_memory_answers_none_and_leaves_nothing(monkeypatch):
+    if not hasattr(os, "posix_fallocate"):
+        pytest.skip("no posix_fallocate here: the segment's memory is not reserved")
+    before = set(os.listdir("/dev/shm")) if os.path.isdir("/dev/shm") else set()
+    monkeypatch.setattr(shared_boxes.os, "posix_fallocate", _no_room)
+    w = BoxWriter()
+    assert w.put(1, np.ones((100, 2), dtype=np.uint64)) is None
+    w.close()
+    if os.path.isdir("/dev/shm"):
+        assert set(os.listdir("/dev/shm")) - before == set()
+
+
+class _SharedInline(InlineBackend):
+    """Inline partitions exchanging as the processes backend's compiled workers do."""
+
+    def exchange(self):
+        P = self.partitions
+        boxes = self.call("take_outboxes", [(True, True)] * P)
+        self.refs = getattr(self, "refs", 0) + sum(1 for b in boxes for x in b if x is not None and is_shared(x[1]))
+        return self.call("receive", [tuple(boxes[i][j] for i in range(P)) for j in range(P)])
+
+
+@pytest.mark.parametrize("room", [True, False])
+def test_shared_exchange_and_its_pipe_fallback_give_the_same_space(room, monkeypatch):
+    if not room:
+        if not hasattr(os, "posix_fallocate"):
+            pytest.skip("no posix_fallocate here")
+        monkeypatch.setattr(shared_boxes.os, "posix_fallocate", _no_room)
+    spec = ModelSpec("models.classic.philosophers:coloured", {"n": 6})
+    ref = state_space(spec.build(), backend="compiled")
+    be = _SharedInline()
+    r = partitioned_state_space(spec, partitions=3, backend=be, keep="states")
+    assert (r.explorer, r.nodes, r.arcs) == ("compiled", ref.num_nodes, ref.num_arcs)
+    assert set(r.states) == {ref.state(n) for n in ref.nodes()}
+    assert (be.refs > 0) == room  # the batches: in shared memory, or none there when it has no room
+    be.close()

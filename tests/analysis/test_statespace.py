@@ -351,3 +351,60 @@ def test_nodes_cut_by_branching_are_not_dead_markings():
     cut = _ss(net, branching=lambda be: False, progress=False)
     assert cut.status == "Partial" and cut.stop_reason == "branching"
     assert cut.dead_markings() == [] and not cut.is_expanded(1)
+
+
+def _consistent(b) -> None:
+    a = b.arcs
+    assert len(a.src) == len(a.dst) == len(a.bid) == b.out_start[-1]
+    assert max(a.dst, default=0) <= len(b.store) and max(a.bid, default=-1) < len(a.elements)
+    assert len(b.parent_arc) == len(b.store) + 1
+
+
+def test_an_interrupt_after_a_node_keeps_that_node(monkeypatch):
+    # Ctrl-C in the clock check that follows a finished node: the node's arcs and the
+    # nodes they found both stay (they used to be dropped apart, the arcs kept)
+    import time
+    import types
+
+    import analysis.explore.bfs as bfsmod
+    from analysis.explore.bfs import BreadthFirst
+
+    full = BreadthFirst(coloured_philosophers(5))
+    full.run()
+    for nth in (3, 10, 20):
+        calls = {"n": 0}
+
+        def clock(calls=calls, nth=nth):
+            calls["n"] += 1
+            if calls["n"] == nth:
+                raise KeyboardInterrupt
+            return time.perf_counter()
+
+        monkeypatch.setattr(bfsmod, "_time", types.SimpleNamespace(perf_counter=clock))
+        b = BreadthFirst(coloured_philosophers(5))
+        assert b.run(max_seconds=100) == "interrupted"
+        monkeypatch.setattr(bfsmod, "_time", time)
+        _consistent(b)
+        assert list(b.arcs.dst) == list(full.arcs.dst)[:len(b.arcs.dst)]
+        assert b.run() is None and list(b.arcs.dst) == list(full.arcs.dst)  # resumed: the whole space
+
+
+def test_an_error_in_the_stop_predicate_leaves_no_half_node():
+    from analysis.explore.bfs import BreadthFirst
+
+    full = BreadthFirst(coloured_philosophers(5))
+    full.run()
+    calls = {"n": 0}
+
+    def stop(state):
+        calls["n"] += 1
+        if calls["n"] == 30:
+            raise ValueError("the predicate failed")
+        return False
+
+    b = BreadthFirst(coloured_philosophers(5))
+    with pytest.raises(ValueError, match="the predicate failed"):
+        b.run(stop=stop)
+    _consistent(b)
+    assert b.run() is None
+    assert (list(b.arcs.src), list(b.arcs.dst)) == (list(full.arcs.src), list(full.arcs.dst))

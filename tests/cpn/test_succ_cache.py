@@ -81,3 +81,18 @@ def test_the_replay_of_many_places_goes_through_a_key_list():
     few = _replay_source((), (), (1,), 3)
     assert "_get(())" in few and "app((_l, (key[0], _n1, key[2], key[3])))" in few
     assert "for _l, in entry:" in _replay_source((0,), (), (), 2)
+
+
+def test_a_net_of_no_places_keeps_its_key_after_the_trial():
+    import cpn
+    from analysis.explore.store import StateStore
+
+    top = cpn.Module("Top")
+    top.transition("T")  # no arcs: always enabled, the state never changes
+    net = cpn.Net(top)
+    store = StateStore.for_net(net)
+    key = store.key(net.initial_state, add=True)
+    marking = store.marking(key)
+    for _ in range(succ_cache._TRIAL + 2):  # the trial, then the generated replay
+        assert [k for _, k in net.successor_keys(marking, key, store)] == [key] == [(0,)]
+    assert net._succ_cache.fns[0].__name__ == "replay"

@@ -23,7 +23,8 @@ class Backend:
 
     Subclasses implement :meth:`start`, :meth:`call` and :meth:`close`;
     :meth:`exchange` relays the out-boxes through the coordinator unless a
-    backend can move them between workers directly (Ray does).
+    backend can move them between workers directly (Ray does; so do compiled
+    workers of the :class:`ProcessBackend`, through shared memory).
     """
 
     name = "backend"
@@ -42,6 +43,10 @@ class Backend:
         P = self.partitions
         boxes = self.call("take_outboxes")
         return self.call("receive", [tuple(boxes[i][j] for i in range(P)) for j in range(P)])
+
+    def finish(self) -> None:
+        """The exploration is over and the workers stay (the caller's backend): release
+        what only an exploration needs."""
 
     def close(self) -> None:
         pass
@@ -89,10 +94,10 @@ class PartitionHost:
 
     def clear(self) -> int:
         """Drop the worker (an idle host of a pool), releasing what it holds (shared segments)."""
-        close = getattr(self.worker, "close", None)
+        release = getattr(self.worker, "release", None)
         self.worker = None
-        if close is not None:
-            close()
+        if release is not None:
+            release()
         return os.getpid()
 
     def run(self, method: str, *args: Any) -> Any:
@@ -134,8 +139,12 @@ def _error_text(e: BaseException) -> str:
 class ProcessBackend(Backend):
     """One spawned process per partition (multiprocessing, ``spawn`` start method).
 
-    Each process rebuilds the net from the :class:`ModelSpec`; batches of
-    states are pickled through pipes via the coordinator.  A ProcessBackend
+    Each process rebuilds the net from the :class:`ModelSpec`.  Compiled
+    workers put their batches of packed rows in shared-memory segments and the
+    coordinator passes on only the segments' names (:mod:`.shared_boxes`; a
+    batch the shared memory has no room for goes through the pipes); Python
+    workers' batches of encoded states are pickled through pipes via the
+    coordinator.  A ProcessBackend
     passed to :func:`partitioned_state_space` keeps its processes for the next
     exploration (use it as a context manager, or call :meth:`close`).
     Scripts that use it need the usual ``if __name__ == "__main__":`` guard.
@@ -200,6 +209,12 @@ class ProcessBackend(Backend):
         P = self.partitions
         boxes = self.call("take_outboxes", [(True, True)] * P)
         return self.call("receive", [tuple(boxes[i][j] for i in range(P)) for j in range(P)])
+
+    def finish(self) -> None:
+        """Unlink the compiled workers' shared segments: an idle pool holds none (a pool
+        never closed would otherwise leave them to the resource tracker at exit)."""
+        if self.explorer == "compiled":
+            self.call("release")
 
     def close(self) -> None:
         for c in self.conns:

@@ -9,8 +9,10 @@ partition owns in its table and writes the others' packed rows to an outbox
 with their owners (:mod:`analysis.explore.compiled.partition`: a fixed hash
 of the counts read from the packed words).  A batch for another partition is
 ``(widths, rows)``: the layout's field widths (``int64``) and the rows
-(``uint64``, one row of ``nwords`` words per state); a receiver whose layout
-differs re-lays the rows, or widens its own first.
+(``uint64``, one row of ``nwords`` words per state), or, from
+``take_outboxes(shared=True)`` (the processes backend), the reference to a
+shared-memory segment that holds the rows (:mod:`.shared_boxes`); a receiver
+whose layout differs re-lays the rows, or widens its own first.
 """
 
 from __future__ import annotations
@@ -133,8 +135,8 @@ class CompiledPartitionWorker:
         if self.keep == "graph":
             self._level_out = (widths, rows.copy())
         P = self.partitions
-        if P == 2:  # one other partition: the outbox is its batch
-            parts = {1 - self.index: rows.copy()}
+        if P == 2:  # one other partition: the outbox is its batch (a copy unless it goes to shared memory)
+            parts = {1 - self.index: rows if shared else rows.copy()}
         else:
             order = np.argsort(owner, kind="stable")
             ends = np.searchsorted(owner[order], np.arange(P + 1))
@@ -148,12 +150,12 @@ class CompiledPartitionWorker:
             b = parts[j]
             self.sent_bytes += b.nbytes
             self.sent_rows += len(b)
+            ref = None
             if shared and len(b):
                 if self._writer is None:
                     self._writer = BoxWriter()
-                out.append((widths, self._writer.put(j, b)))
-            else:
-                out.append((widths, b))
+                ref = self._writer.put(j, b)  # None: no room in the shared memory, so by the pipe
+            out.append((widths, b if ref is None else ref))
         ex.out_n[0] = 0
         return tuple(out)
 
@@ -189,8 +191,9 @@ class CompiledPartitionWorker:
             del rows  # a view of a shared segment must not outlive the round
         return int(ex.counts[1]) - self.level_start[-1]
 
-    def close(self) -> None:
-        """Release the shared segments (the host drops this worker)."""
+    def release(self) -> None:
+        """Release the shared segments (at the end of an exploration, and when the host
+        drops this worker); a later exchange makes new ones."""
         if self._reader is not None:
             self._reader.close()
         if self._writer is not None:

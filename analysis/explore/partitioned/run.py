@@ -430,6 +430,8 @@ def partitioned_state_space(
     finally:
         if owned or not ok:  # after a failure the workers' state is unknown: start afresh next time
             be.close()
+        elif hasattr(be, "finish"):  # the caller's backend, kept: its workers idle until the next run
+            be.finish()
     return PartitionedResult(
         spec=spec, net=net, backend=be.name, partitions=partitions,
         status="Full" if stop_reason is None else "Partial", stop_reason=stop_reason,

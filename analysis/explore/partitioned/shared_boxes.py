@@ -12,8 +12,11 @@ batch's shape only, and the owner reads the rows in place (:class:`BoxReader`).
 
 A segment is rewritten only in the next level's ``take_outboxes``, which
 the coordinator calls after every owner's ``receive`` of this level has
-returned: no reader is still reading it.  The writer unlinks its segments
-when the worker is closed (or collected); readers only attach and close.
+returned: no reader is still reading it.  The writer unlinks its segments at
+the end of every exploration and when its worker is closed (or collected);
+readers only attach and close.  A segment's memory is reserved when it is
+made; when the shared memory has no room left, the batch goes through the
+pipes instead (:meth:`BoxWriter.put` answers ``None``).
 
 >>> import numpy as np
 >>> w, r = BoxWriter(), BoxReader()
@@ -27,6 +30,7 @@ when the worker is closed (or collected); readers only attach and close.
 
 from __future__ import annotations
 
+import os
 import weakref
 from multiprocessing import shared_memory
 from typing import Any
@@ -49,6 +53,29 @@ def _unlink_all(segments: dict) -> None:
     segments.clear()
 
 
+def _create(size: int) -> shared_memory.SharedMemory | None:
+    """A new segment of *size* bytes with its memory reserved, or ``None`` if there is no room.
+
+    A POSIX segment is a file of a memory file system (``/dev/shm`` on Linux), made at
+    its size without its pages: a write past the room the file system has left kills
+    the process with SIGBUS (a container's ``/dev/shm`` is 64 MB by default).  So the
+    pages are reserved first (``posix_fallocate``), where the system has that call."""
+    try:
+        shm = shared_memory.SharedMemory(create=True, size=size)
+    except OSError:
+        return None
+    fallocate = getattr(os, "posix_fallocate", None)
+    fd = getattr(shm, "_fd", -1)
+    if fallocate is not None and fd >= 0:
+        try:
+            fallocate(fd, 0, size)
+        except OSError:  # ENOSPC: no room left
+            shm.close()
+            shm.unlink()
+            return None
+    return shm
+
+
 class BoxWriter:
     """The segments one partition writes its out-boxes to, one per destination."""
 
@@ -56,16 +83,20 @@ class BoxWriter:
         self._segments: dict[int, shared_memory.SharedMemory] = {}
         self._finalizer = weakref.finalize(self, _unlink_all, self._segments)
 
-    def put(self, dest: int, rows: np.ndarray) -> tuple:
+    def put(self, dest: int, rows: np.ndarray) -> tuple | None:
         """Copy *rows* (``uint64``, 2-d) to destination *dest*'s segment; returns the
-        reference a reader needs: ``(SHARED, segment name, shape)``."""
+        reference a reader needs, ``(SHARED, segment name, shape)``, or ``None`` when
+        the shared memory has no room for them (the caller sends them another way)."""
         need = rows.nbytes
         shm = self._segments.get(dest)
         if shm is None or shm.size < need:
             if shm is not None:
+                del self._segments[dest]
                 shm.close()
                 shm.unlink()
-            shm = shared_memory.SharedMemory(create=True, size=max(_MIN_BYTES, need + need // 2))
+            shm = _create(max(_MIN_BYTES, need + need // 2))
+            if shm is None:
+                return None
             self._segments[dest] = shm
         view = np.ndarray(rows.shape, dtype=np.uint64, buffer=shm.buf)
         view[...] = rows
