@@ -99,15 +99,16 @@ class SuccessorCache:
         st[1] += 1
         if st[1] == _TRIAL:  # judged: from now on straight to the generated code, or a generated replay
             if st[0] < _TRIAL * _MIN_HIT_RATE:
-                self.fns[i] = self._direct_fn(i)
+                fn = self.fns[i] = self._direct_fn(i)
                 self._tables[i].clear()
-            else:
-                self.fns[i] = self._replay_fn(i)
-                table = self._tables[i]
-                for kk, e in table.items():
-                    if e.__class__ is tuple:
-                        table[kk] = self._record(*e, absolute, added)
-                entry = table.get(k)
+                fn(marking, key, out)
+                return
+            self.fns[i] = self._replay_fn(i)
+            table = self._tables[i]
+            for kk, e in table.items():
+                if e.__class__ is tuple:
+                    table[kk] = self._record(*e, absolute, added)
+            entry = table.get(k)
         if entry is None:
             self._miss(i, marking, key, out, k, raw=st[1] < _TRIAL)
             return
@@ -154,7 +155,7 @@ class SuccessorCache:
         src = _replay_source(ins, absolute, added, len(self._net.places))
         code = _REPLAY_CODE.get(src)
         if code is None:
-            code = compile(src, f"<cache of transition {self._net.transitions[i].name}>", "exec")
+            code = compile(src, "<transition cache replay>", "exec")  # (shared by transitions of one shape)
             if len(_REPLAY_CODE) < 4096:
                 _REPLAY_CODE[src] = code
         ns = {"_get": self._tables[i].get, "_miss": partial(self._miss, i), "_add": self._add}

@@ -46,9 +46,12 @@ _MIN_BYTES = 1 << 16
 def _unlink_all(segments: dict) -> None:
     for shm in segments.values():
         try:
+            shm.unlink()  # first: the name goes even if a view still holds the mapping
+        except FileNotFoundError:
+            pass
+        try:
             shm.close()
-            shm.unlink()
-        except (FileNotFoundError, BufferError):  # gone already, or a view still open (freed at exit)
+        except BufferError:  # a view still open: the mapping goes with it
             pass
     segments.clear()
 
@@ -70,8 +73,8 @@ def _create(size: int) -> shared_memory.SharedMemory | None:
         try:
             fallocate(fd, 0, size)
         except OSError:  # ENOSPC: no room left
-            shm.close()
             shm.unlink()
+            shm.close()
             return None
     return shm
 
@@ -92,8 +95,8 @@ class BoxWriter:
         if shm is None or shm.size < need:
             if shm is not None:
                 del self._segments[dest]
-                shm.close()
                 shm.unlink()
+                shm.close()
             shm = _create(max(_MIN_BYTES, need + need // 2))
             if shm is None:
                 return None
