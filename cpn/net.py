@@ -143,7 +143,6 @@ class Net:
             groups.setdefault(c.priority, []).append(c.index)
         self._groups = [(prio, tuple(idx)) for prio, idx in sorted(groups.items())]
         self._filters = [_witness_filter(compiled, idx) for _, idx in self._groups]
-        self._group_filters = [(f, idx) for f, (_, idx) in zip(self._filters, self._groups)]
         self._single_priority = len(self._groups) <= 1
         self._writes = tuple(tuple(sorted(t.writes)) for t in self.transitions)
         self._timed_flags = tuple(p.colour_set.timed for p in self.places)
@@ -409,7 +408,7 @@ class Net:
             if cache is None or cache.store is not store:
                 cache = self._succ_cache = SuccessorCache(self, store)
             fns = cache.fns
-            for fil, group in self._group_filters:
+            for fil, (_, group) in zip(self._filters, self._groups):
                 out: list = []
                 for i in group if fil is None else _candidates(fil, group, marking):
                     fns[i](marking, key, out)

@@ -63,11 +63,21 @@ def test_processes_runs_through_shared_boxes_leave_nothing_behind():
     spec = ModelSpec("models.classic.philosophers:coloured", {"n": 6})
     ref = state_space(spec.build(), backend="compiled")
     want = {ref.state(n) for n in ref.nodes()}
+    during: list[set] = []  # the segments present after each level
+
+    def level(info):
+        during.append(set(os.listdir("/dev/shm")) - before)
+
     with ProcessBackend() as be:
         for partitions in (2, 3):
-            r = partitioned_state_space(spec, partitions=partitions, backend=be, keep="states")
+            during.clear()
+            r = partitioned_state_space(spec, partitions=partitions, backend=be, keep="states", on_level=level)
             assert (r.explorer, r.status, r.nodes, r.arcs) == ("compiled", "Full", ref.num_nodes, ref.num_arcs)
             assert set(r.states) == want and r.exchange_rows > 0
+            # the batches went through segments (one per sender and destination at most) ...
+            assert 0 < max(len(s) for s in during) <= partitions * (partitions - 1)
+            # ... which the pool, still open, no longer holds
+            assert set(os.listdir("/dev/shm")) - before == set()
         g = partitioned_state_space(spec, partitions=2, backend=be, keep="graph").state_space()
         assert (g.num_nodes, g.num_arcs, len(g.dead_markings())) == (ref.num_nodes, ref.num_arcs,
                                                                      len(ref.dead_markings()))
@@ -94,10 +104,9 @@ class _SharedInline(InlineBackend):
     """Inline partitions exchanging as the processes backend's compiled workers do."""
 
     def exchange(self):
-        P = self.partitions
-        boxes = self.call("take_outboxes", [(True, True)] * P)
+        boxes = self.call("take_outboxes", [(True, True)] * self.partitions)
         self.refs = getattr(self, "refs", 0) + sum(1 for b in boxes for x in b if x is not None and is_shared(x[1]))
-        return self.call("receive", [tuple(boxes[i][j] for i in range(P)) for j in range(P)])
+        return self._route(boxes)
 
 
 @pytest.mark.parametrize("room", [True, False])

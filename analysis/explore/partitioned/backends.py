@@ -40,8 +40,11 @@ class Backend:
 
     def exchange(self) -> list[int]:
         """Route every out-box to its owner; the owners' counts of new states."""
+        return self._route(self.call("take_outboxes"))
+
+    def _route(self, boxes: list) -> list[int]:
+        """Hand partition *j* the batches ``boxes[i][j]`` of every partition *i*; the counts of new states."""
         P = self.partitions
-        boxes = self.call("take_outboxes")
         return self.call("receive", [tuple(boxes[i][j] for i in range(P)) for j in range(P)])
 
     def finish(self) -> None:
@@ -71,9 +74,7 @@ class InlineBackend(Backend):
         return [getattr(w, method)(*(args[i] if args else ())) for i, w in enumerate(self.workers)]
 
     def exchange(self) -> list[int]:
-        P = self.partitions
-        boxes = self.call("take_outboxes", [(False,)] * P)  # same process: no need to encode
-        return self.call("receive", [tuple(boxes[i][j] for i in range(P)) for j in range(P)])
+        return self._route(self.call("take_outboxes", [(False,)] * self.partitions))  # same process: no need to encode
 
 
 class PartitionHost:
@@ -206,9 +207,7 @@ class ProcessBackend(Backend):
         references; Python partitions send encoded states through the pipes."""
         if self.explorer != "compiled":
             return super().exchange()
-        P = self.partitions
-        boxes = self.call("take_outboxes", [(True, True)] * P)
-        return self.call("receive", [tuple(boxes[i][j] for i in range(P)) for j in range(P)])
+        return self._route(self.call("take_outboxes", [(True, True)] * self.partitions))
 
     def finish(self) -> None:
         """Unlink the compiled workers' shared segments: an idle pool holds none (a pool
